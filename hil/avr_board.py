@@ -24,12 +24,15 @@ wnc_hil_t *wnc_hil_open(const char *elf_path, const char *mcu, uint32_t freq_hz)
 void wnc_hil_close(wnc_hil_t *h);
 uint32_t wnc_hil_freq_hz(const wnc_hil_t *h);
 uint64_t wnc_hil_cycle(const wnc_hil_t *h);
+uint64_t wnc_hil_sleep_cycles(const wnc_hil_t *h);
 int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle);
 int wnc_hil_uart_send(wnc_hil_t *h, char uart, const uint8_t *data, size_t len);
 size_t wnc_hil_uart_recv(wnc_hil_t *h, char uart, uint8_t *data, uint64_t *cycles, size_t cap);
 int wnc_hil_watch_pin(wnc_hil_t *h, char port, uint8_t bit);
 size_t wnc_hil_pin_events(wnc_hil_t *h, uint64_t *cycles, uint8_t *pin_ids, uint8_t *levels,
                           size_t cap);
+int wnc_hil_profile_start(wnc_hil_t *h);
+size_t wnc_hil_profile_read(const wnc_hil_t *h, uint64_t *cycles, size_t cap);
 """
 
 _ffi = cffi.FFI()
@@ -97,6 +100,11 @@ class AvrBoard:
     def time_s(self) -> float:
         """Simulated time since load, from the cycle counter."""
         return self.cycle / self.freq_hz
+
+    @property
+    def sleep_cycles(self) -> int:
+        """Cycles spent asleep since load (the rest of :attr:`cycle` is CPU work, ISRs included)."""
+        return int(self._lib.wnc_hil_sleep_cycles(self._h))
 
     def run_until_cycle(self, cycle: int) -> None:
         """Run until the cycle counter reaches ``cycle``; :class:`BoardCrashError` on a crash."""
@@ -170,3 +178,23 @@ class AvrBoard:
             edges += [
                 PinEdge(int(self._cyc[i]), int(self._pin[i]), int(self._lvl[i])) for i in range(n)
             ]
+
+    def profile_start(self) -> None:
+        """Start (or restart from zero) the flat cycle profile; see :meth:`profile`."""
+        if self._lib.wnc_hil_profile_start(self._h) != 0:
+            raise MemoryError("cannot allocate the profile table")
+
+    def profile(self) -> NDArray[np.uint64]:
+        """Cycles charged to each flash word address since :meth:`profile_start`.
+
+        Returns
+        -------
+        numpy.ndarray of uint64
+            Index w: cycles of the steps that started at byte address 2 w (instructions and
+            interrupt entries); the last entry: cycles asleep. Empty if profiling was never
+            started.
+        """
+        words = (1 << 17) + 1  # 256 KiB, the largest AVR flash, and the sleep entry
+        out = _ffi.new("uint64_t[]", words)
+        n = self._lib.wnc_hil_profile_read(self._h, out, words)
+        return np.frombuffer(_ffi.buffer(out, 8 * n), dtype=np.uint64).copy()

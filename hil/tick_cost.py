@@ -1,10 +1,17 @@
 """Cycles per tick and CPU load of a firmware image, measured in simavr.
 
-The image runs in the ideal loop (:mod:`emulator.node.ideal_loop`: uplink and downlink frames
-every T_s / r_p, a command ramp) on the simulated board. The firmware raises its debug pin for
-the tick work and holds its awake pin high except while sleeping in ``bsp_idle`` (see
-``firmware/avr/bsp_avr.c``); simavr's cycle counter stamps every edge. Interrupt handlers that
-run while the CPU sleeps are not in the awake time (a few tens of cycles per UART byte).
+The image runs in the benchmark loop of :mod:`hil.bench_run` (ideal loop, frames every
+T_s / r_p both ways, sinusoidal commands inside their ranges) on the simulated board. Two
+measures of the time the CPU works:
+
+- the CPU load: cycles not spent asleep over all cycles after the warm-up, counted by the
+  harness at every simulated step; interrupt handlers are work, wherever they run;
+- the main-loop load: the duty of the firmware's awake pin, high except while ``bsp_idle``
+  sleeps (``firmware/avr/bsp_avr.c``); interrupt handlers that wake the CPU only to let it
+  sleep again (a UART byte inside a frame) are not in it.
+
+The tick work (cycles per tick) is the time the debug pin is high: from the tick to the end of
+its work, with the ADC conversions of a cycle start, during which the CPU sleeps, included.
 
 ``python -m hil.tick_cost [--board uno] [--plant bench6x3] [--seconds 3] [--json]``
 """
@@ -17,9 +24,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from emulator.node.ideal_loop import run_loop
-from hil.board_node import BoardNode, firmware_elf
-from hil.node_config import load_node_config
+from hil.bench_run import run_bench
 
 __all__ = ["TickCost", "measure"]
 
@@ -44,7 +49,11 @@ class TickCost:
     tick_period_cycles : int
         Tick period T_s / r_p, in CPU cycles.
     cpu_load_pct : float
-        Awake time over the measured span, in percent (interrupts during sleep not counted).
+        Cycles awake (not asleep) over all cycles after the warm-up, in percent: the CPU load,
+        interrupt handlers included.
+    main_loop_load_pct : float
+        Duty of the awake pin over the same span, in percent (interrupt handlers that run while
+        the main loop sleeps not counted).
     worst_tick_pct : float
         ``max_cycles`` as a percentage of ``tick_period_cycles``.
     """
@@ -56,6 +65,7 @@ class TickCost:
     max_cycles: int
     tick_period_cycles: int
     cpu_load_pct: float
+    main_loop_load_pct: float
     worst_tick_pct: float
 
 
@@ -101,29 +111,22 @@ def measure(board: str = "uno", plant: str = "bench6x3", seconds: float = 3.0,
         If the image or the simavr library has not been built (``make firmware-app``,
         ``make hil-tools``).
     """
-    cfg = load_node_config(plant)
-    node = BoardNode(cfg, board, firmware_elf(board, plant, hil=hil))
     pins = _PINS[board]
-    node.board.watch_pin(*pins["debug"])
-    node.board.watch_pin(*pins["awake"])
-    n_c = len(cfg.commands)
-    # A real image reads its ADCs; only the board-in-the-loop image gets sensor frames.
-    run_loop(node, cfg, seconds, lambda t: [0.5 * t * (i + 1) for i in range(n_c)], sensors=hil)
-    f = node.board.freq_hz
-    start = round(warmup_s * f)
-    edges = [e for e in node.board.pin_edges() if e.cycle >= start]
+    run = run_bench(board, plant, seconds, hil, warmup_s, watch=[pins["debug"], pins["awake"]])
+    edges = [e for e in run.node.board.pin_edges() if e.cycle >= run.start_cycle]
     tick = _high_durations([(e.cycle, e.level) for e in edges if e.pin == 0])
     awake = _high_durations([(e.cycle, e.level) for e in edges if e.pin == 1])
     span = max(e.cycle for e in edges) - min(e.cycle for e in edges)
-    period = round(cfg.sub_s * f)
+    period = round(run.cfg.sub_s * run.node.board.freq_hz)
     return TickCost(
-        image=firmware_elf(board, plant, hil=hil).stem,
+        image=run.elf.stem,
         ticks=int(tick.size),
         median_cycles=float(np.median(tick)),
         p99_cycles=float(np.percentile(tick, 99)),
         max_cycles=int(tick.max()),
         tick_period_cycles=period,
-        cpu_load_pct=100.0 * float(awake.sum()) / span,
+        cpu_load_pct=run.cpu_load_pct,
+        main_loop_load_pct=100.0 * float(awake.sum()) / span,
         worst_tick_pct=100.0 * int(tick.max()) / period,
     )
 
@@ -151,12 +154,16 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps([asdict(r) for r in results], indent=2))
         return
     print(f"tick cost in simavr ({args.seconds:.0f} s of the ideal loop, T_s/r_p tick)")
+    print(
+        "cycles: tick work (debug pin); cpu%: awake cycles incl. interrupts; "
+        "main%: awake pin; worst%: longest tick work over the period"
+    )
     print(f"{'image':28} {'ticks':>6} {'median':>8} {'p99':>8} {'max':>7} {'period':>8} "
-          f"{'load%':>6} {'worst%':>7}")  # fmt: skip
+          f"{'cpu%':>6} {'main%':>6} {'worst%':>7}")  # fmt: skip
     for r in results:
         print(f"{r.image:28} {r.ticks:6d} {r.median_cycles:8.0f} {r.p99_cycles:8.0f} "
               f"{r.max_cycles:7d} {r.tick_period_cycles:8d} {r.cpu_load_pct:6.2f} "
-              f"{r.worst_tick_pct:7.2f}")  # fmt: skip
+              f"{r.main_loop_load_pct:6.2f} {r.worst_tick_pct:7.2f}")  # fmt: skip
 
 
 if __name__ == "__main__":

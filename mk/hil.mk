@@ -7,6 +7,7 @@ OPTIBOOT_DIR  := /usr/share/arduino/hardware/arduino/avr/bootloaders/optiboot
 OPTIBOOT_HEX  := $(HIL_BUILD)/optiboot_atmega328.hex
 BANNER_HEX    := $(HIL_BUILD)/banner_atmega328p.hex
 ECHO_ELF      := $(HIL_BUILD)/echo_atmega328p.elf
+DUTY_ELF      := $(HIL_BUILD)/duty_atmega328p.elf
 LIBWNCHIL     := $(HIL_BUILD)/libwnchil.so
 
 HIL_CFLAGS := -std=gnu99 -O2 -Wall -Wextra -Werror $(shell pkg-config --cflags simavr 2>/dev/null)
@@ -43,7 +44,11 @@ $(ECHO_ELF): tests/hil/apps/echo.c | apt
 	@mkdir -p $(@D)
 	avr-gcc -mmcu=atmega328p -DF_CPU=16000000UL -Os -Wall -Wextra -Werror $< -o $@
 
+$(DUTY_ELF): tests/hil/apps/duty.c | apt
+	@mkdir -p $(@D)
+	avr-gcc -mmcu=atmega328p -DF_CPU=16000000UL -Os -Wall -Wextra -Werror $< -o $@
+
 .PHONY: hil-tools
-hil-tools: $(BOOTSIM) $(OPTIBOOT_HEX) $(BANNER_HEX) $(LIBWNCHIL) $(ECHO_ELF)
+hil-tools: $(BOOTSIM) $(OPTIBOOT_HEX) $(BANNER_HEX) $(LIBWNCHIL) $(ECHO_ELF) $(DUTY_ELF)
 
 BUILD_TARGETS += hil-tools

@@ -14,6 +14,11 @@
 
 enum { N_UARTS = 4, QCAP = 1u << 16, MAX_PINS = 8, EVCAP = 1u << 16 };
 
+/* AVR instruction set manual: SLEEP is 0x9588; an interrupt's entry (push PC, jump to the
+ * vector) takes at least 4 cycles (ATmega328P/2560 datasheets, "Interrupt Response Time"). */
+#define AVR_SLEEP_OPCODE 0x9588u
+#define AVR_IRQ_ENTRY_CYCLES 4u
+
 typedef struct {
     uint8_t bytes[QCAP];
     uint64_t cycles[QCAP];
@@ -44,6 +49,9 @@ struct wnc_hil {
     uint8_t ev_pin[EVCAP], ev_level[EVCAP];
     size_t ev_head, ev_len;
     int crashed;
+    uint64_t sleep_cycles; /* cycles spent asleep since load */
+    uint64_t *prof; /* cycles spent at each flash word address, or NULL: profiling off */
+    size_t prof_words;
 };
 
 static int q_push(byteq_t *q, uint8_t b, uint64_t cycle) {
@@ -146,12 +154,15 @@ wnc_hil_t *wnc_hil_open(const char *elf_path, const char *mcu, uint32_t freq_hz)
 void wnc_hil_close(wnc_hil_t *h) {
     if (!h) return;
     avr_terminate(h->avr);
+    free(h->prof);
     free(h);
 }
 
 uint32_t wnc_hil_freq_hz(const wnc_hil_t *h) { return h ? h->avr->frequency : 0; }
 
 uint64_t wnc_hil_cycle(const wnc_hil_t *h) { return h ? h->avr->cycle : 0; }
+
+uint64_t wnc_hil_sleep_cycles(const wnc_hil_t *h) { return h ? h->sleep_cycles : 0; }
 
 static void feed(uart_t *u) {
     while (u->present && u->rx.len > 0 && u->accepts) {
@@ -166,7 +177,29 @@ int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle) {
     if (!h) return WNC_HIL_ERR_ARG;
     while (!h->crashed && h->avr->cycle < cycle) {
         for (int i = 0; i < N_UARTS; i++) feed(&h->uart[i]);
+        /* Each step's cycles are work or sleep. simavr 1.6 runs a SLEEP instruction, the sleep
+         * until the next timer event and the wake-up interrupt's entry in one step, so a step at
+         * a SLEEP opcode is work for the instruction (1 cycle) and, if it ends awake, the
+         * interrupt entry (AVR_IRQ_ENTRY_CYCLES), sleep for the rest; a step that starts asleep
+         * is sleep. The profile charges work to the word address the step started at. */
+        avr_flashaddr_t pc = h->avr->pc;
+        uint64_t c0 = h->avr->cycle;
+        int asleep = h->avr->state == cpu_Sleeping;
+        int at_sleep = !asleep && pc + 1u <= h->avr->flashend &&
+                       (h->avr->flash[pc] | (h->avr->flash[pc + 1u] << 8)) == AVR_SLEEP_OPCODE;
         int state = avr_run(h->avr);
+        uint64_t dc = h->avr->cycle - c0, slept = 0;
+        if (asleep) {
+            slept = dc;
+        } else if (at_sleep) {
+            uint64_t work = 1u + (h->avr->state == cpu_Running ? AVR_IRQ_ENTRY_CYCLES : 0u);
+            slept = dc > work ? dc - work : 0u;
+        }
+        h->sleep_cycles += slept;
+        if (h->prof) {
+            if (pc / 2u < h->prof_words) h->prof[pc / 2u] += dc - slept;
+            h->prof[h->prof_words] += slept;
+        }
         if (state == cpu_Crashed || state == cpu_Done) h->crashed = 1;
     }
     return h->crashed ? WNC_HIL_ERR_CRASHED : WNC_HIL_OK;
@@ -224,5 +257,25 @@ size_t wnc_hil_pin_events(wnc_hil_t *h, uint64_t *cycles, uint8_t *pin_ids, uint
         h->ev_len--;
         n++;
     }
+    return n;
+}
+
+int wnc_hil_profile_start(wnc_hil_t *h) {
+    if (!h) return WNC_HIL_ERR_ARG;
+    size_t words = ((size_t)h->avr->flashend + 1u) / 2u;
+    if (!h->prof) {
+        h->prof = calloc(words + 1u, sizeof *h->prof); /* + 1: the sleep entry */
+        if (!h->prof) return WNC_HIL_ERR_ARG;
+        h->prof_words = words;
+    } else {
+        memset(h->prof, 0, (words + 1u) * sizeof *h->prof);
+    }
+    return WNC_HIL_OK;
+}
+
+size_t wnc_hil_profile_read(const wnc_hil_t *h, uint64_t *cycles, size_t cap) {
+    if (!h || !h->prof || !cycles) return 0;
+    size_t n = cap < h->prof_words + 1u ? cap : h->prof_words + 1u;
+    memcpy(cycles, h->prof, n * sizeof *cycles);
     return n;
 }

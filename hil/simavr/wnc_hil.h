@@ -49,6 +49,12 @@ uint32_t wnc_hil_freq_hz(const wnc_hil_t *h);
 uint64_t wnc_hil_cycle(const wnc_hil_t *h);
 
 /**
+ * Cycles the MCU has spent asleep (SLEEP until an interrupt) since load; the rest of
+ * wnc_hil_cycle() is CPU work, interrupt handlers included. 0 for a NULL handle.
+ */
+uint64_t wnc_hil_sleep_cycles(const wnc_hil_t *h);
+
+/**
  * Run the firmware until the cycle counter reaches @p cycle (or just past it: one instruction).
  * Queued UART input is fed as the UART accepts it (XON/XOFF of simavr's UART model).
  * @return WNC_HIL_OK, or WNC_HIL_ERR_CRASHED once the firmware crashed or stopped.
@@ -82,6 +88,23 @@ int wnc_hil_watch_pin(wnc_hil_t *h, char port, uint8_t bit);
  */
 size_t wnc_hil_pin_events(wnc_hil_t *h, uint64_t *cycles, uint8_t *pin_ids, uint8_t *levels,
                           size_t cap);
+
+/**
+ * Start (or restart from zero) a flat cycle profile: from now on, every simulated step adds its
+ * cycles to the flash word address it started at (interrupt entries to the interrupted
+ * instruction), and the cycles spent asleep to one extra entry after the last flash word.
+ * Costs one table of 8 bytes per flash word.
+ * @return WNC_HIL_OK, or WNC_HIL_ERR_ARG (NULL handle, out of host memory).
+ */
+int wnc_hil_profile_start(wnc_hil_t *h);
+
+/**
+ * Copy the profile: @p cycles[w] = cycles charged to word address w (byte address 2 w), and
+ * cycles[flash words] = cycles asleep.
+ * @return number of entries copied (<= cap; flash words + 1 when cap is large enough),
+ *         0 if profiling was never started.
+ */
+size_t wnc_hil_profile_read(const wnc_hil_t *h, uint64_t *cycles, size_t cap);
 
 #ifdef __cplusplus
 }

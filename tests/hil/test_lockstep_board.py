@@ -59,3 +59,35 @@ def test_nothing_runs_between_calls() -> None:
     board.uart_send(b"x")
     assert board.cycle == before
     assert board.uart_recv()[0] == b""
+
+
+DUTY = ECHO.with_name("duty_atmega328p.elf")
+DUTY_PERIOD, DUTY_WORK = 16_000, 4_000  # cycles, as in tests/hil/apps/duty.c
+
+
+def test_sleep_accounting_gives_the_known_load() -> None:
+    # The duty application works exactly DUTY_WORK cycles per DUTY_PERIOD (pin high) and sleeps
+    # otherwise; around the work come the timer interrupt (wake-up, entry, handler, reti) and
+    # the loop around the sleep and the delay: some tens of cycles (57 with avr-gcc 5.4 -Os).
+    # Counting a sleep as work would add ~12 000 per period; losing work would go below 0.
+    board = AvrBoard(DUTY, "atmega328p", F_CPU_HZ)
+    board.watch_pin("B", 5)
+    board.run_until(0.002)  # set-up, first periods
+    c0, s0 = board.cycle, board.sleep_cycles
+    board.profile_start()
+    board.pin_edges()
+    board.run_until(0.102)  # 100 periods
+    span = board.cycle - c0
+    awake = span - (board.sleep_cycles - s0)
+    edges = board.pin_edges()
+    rises = [e.cycle for e in edges if e.level == 1]
+    falls = [e.cycle for e in edges if e.level == 0]
+    work = np.array(falls[-90:]) - np.array(rises[-90:])
+    assert np.all(np.abs(work - DUTY_WORK) <= 4), work  # the delay loop itself: exact
+    periods = span / DUTY_PERIOD
+    overhead = awake / periods - DUTY_WORK
+    assert 20 <= overhead <= 120, overhead
+    # The flat profile adds up to the same split: work cycles plus the sleep entry.
+    prof = board.profile().astype(np.int64)
+    assert prof[-1] == board.sleep_cycles - s0
+    assert prof[:-1].sum() == awake

@@ -1,0 +1,165 @@
+"""The load case the firmware's CPU budget is measured on, run on a simulated board.
+
+One image in the ideal loop (:mod:`emulator.node.ideal_loop`: uplink and downlink frames every
+T_s / r_p) with the commands of :func:`bench_command`; the statistics start after a warm-up
+(receiver lock, recovery from the safe state), marked by :class:`WarmupMark`. Shared by
+:mod:`hil.tick_cost` (cycles per tick, CPU load) and :mod:`hil.profile` (where the cycles go).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from emulator.node.ideal_loop import run_loop
+from emulator.node.interface import NodeOutput
+from hil.board_node import BoardNode, firmware_elf
+from hil.node_config import NodeConfig, load_node_config
+
+__all__ = ["BenchRun", "WarmupMark", "bench_command", "run_bench"]
+
+
+def bench_command(cfg: NodeConfig) -> Callable[[float], list[float]]:
+    """Commands the ground sends in a benchmark run: one sinusoid per command.
+
+    Amplitude 80 % of the half range around the centre of ``[min, max]``, frequencies 0.7, 0.9,
+    1.27 ... Hz: the commands never saturate, and their samples have non-zero first and second
+    differences, so every multiply of the reconstruction does full work (a ramp, whose second
+    difference is exactly 0, lets the soft-float multiply take its zero shortcut).
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        The node description (command ranges).
+
+    Returns
+    -------
+    callable
+        ``command(t_s) -> list`` of the command values at ``t_s``.
+    """
+    mid = np.array([(c.min + c.max) / 2 for c in cfg.commands])
+    amp = np.array([0.4 * (c.max - c.min) for c in cfg.commands])
+    freq_hz = 0.7 + 0.2 * np.arange(len(cfg.commands)) ** 1.5
+    return lambda t: list(mid + amp * np.sin(2 * np.pi * freq_hz * t + 0.3))
+
+
+class WarmupMark:
+    """A node wrapper that notes the board's counters when the loop passes ``t0_s``.
+
+    Parameters
+    ----------
+    node : BoardNode
+        The node under test.
+    t0_s : float
+        End of the warm-up, in s of simulated time.
+    profile : bool
+        Also start the board's flat cycle profile at ``t0_s``.
+    """
+
+    def __init__(self, node: BoardNode, t0_s: float, profile: bool = False) -> None:
+        self._node = node
+        self._t0_s = t0_s
+        self._profile = profile
+        self.cycle: int | None = None
+        """Board cycle at the end of the warm-up (``None`` before)."""
+        self.sleep_cycles: int | None = None
+        """Board cycles asleep at the end of the warm-up (``None`` before)."""
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._node, name)
+
+    def advance(self, t_s: float) -> NodeOutput:
+        """Advance the node to ``t_s`` (see :class:`~emulator.node.interface.PlantSideNode`)."""
+        if self.cycle is None and t_s >= self._t0_s:
+            out = self._node.advance(self._t0_s)
+            board = self._node.board
+            if self._profile:
+                board.profile_start()
+            self.cycle, self.sleep_cycles = board.cycle, board.sleep_cycles
+            return out if t_s == self._t0_s else self._node.advance(t_s)
+        return self._node.advance(t_s)
+
+
+@dataclass(frozen=True)
+class BenchRun:
+    """A finished benchmark run.
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        The node description.
+    elf : pathlib.Path
+        The image that ran.
+    node : BoardNode
+        The node (its board holds the pin edges and the profile).
+    start_cycle, start_sleep_cycles : int
+        Board cycle and cycles asleep at the end of the warm-up.
+    """
+
+    cfg: NodeConfig
+    elf: Path
+    node: BoardNode
+    start_cycle: int
+    start_sleep_cycles: int
+
+    @property
+    def span_cycles(self) -> int:
+        """Cycles from the end of the warm-up to the end of the run."""
+        return self.node.board.cycle - self.start_cycle
+
+    @property
+    def cpu_load_pct(self) -> float:
+        """Cycles awake over all cycles after the warm-up, in percent (interrupts included)."""
+        asleep = self.node.board.sleep_cycles - self.start_sleep_cycles
+        return 100.0 * (1.0 - asleep / self.span_cycles)
+
+
+def run_bench(board: str, plant: str, seconds: float, hil: bool, warmup_s: float,
+              watch: list[tuple[str, int]] = (), profile: bool = False) -> BenchRun:  # fmt: skip
+    """Run one image in the benchmark loop.
+
+    Parameters
+    ----------
+    board : str
+        Board name (``"uno"`` or ``"mega2560"``).
+    plant : str
+        Node config name (``firmware/config/<plant>.toml``) the image was built for.
+    seconds : float
+        Simulated run time, in s (must exceed ``warmup_s``).
+    hil : bool
+        Run the board-in-the-loop image (sensor frames over the bench link) rather than the
+        real-hardware one (which reads its ADCs).
+    warmup_s : float
+        Simulated time at the start left out of the statistics, in s.
+    watch : list of (str, int)
+        Pins ``(port, bit)`` whose edges the board records (indices in this order).
+    profile : bool
+        Profile the cycles after the warm-up (:meth:`hil.avr_board.AvrBoard.profile`).
+
+    Returns
+    -------
+    BenchRun
+
+    Raises
+    ------
+    ValueError
+        If ``seconds <= warmup_s``.
+    FileNotFoundError
+        If the image or the simavr library has not been built (``make firmware-app``,
+        ``make hil-tools``).
+    """
+    if seconds <= warmup_s:
+        raise ValueError(f"seconds ({seconds}) must exceed warmup_s ({warmup_s})")
+    cfg = load_node_config(plant)
+    elf = firmware_elf(board, plant, hil=hil)
+    node = BoardNode(cfg, board, elf)
+    for port, bit in watch:
+        node.board.watch_pin(port, bit)
+    mark = WarmupMark(node, warmup_s, profile=profile)
+    # A real image reads its ADCs; only the board-in-the-loop image gets sensor frames.
+    run_loop(mark, cfg, seconds, bench_command(cfg), sensors=hil)
+    assert mark.cycle is not None and mark.sleep_cycles is not None  # seconds > warmup_s
+    return BenchRun(cfg, elf, node, mark.cycle, mark.sleep_cycles)
