@@ -124,14 +124,29 @@ static uint8_t msg_crc_extra(uint32_t msgid)
                                       : (uint8_t)MAVLINK_MSG_ID_WNC_DONE_CRC;
 }
 
+/* X.25 CRC-16 (MAVLink's crc_accumulate(), poly 0x8408 reflected, init 0xFFFF) of one byte. On AVR,
+ * avr-libc's _crc_ccitt_update() is the same CRC as inline assembly: about a third of the cycles of
+ * the C version per byte, which at one frame in and one out per tick is a visible share of the
+ * node's CPU load. tests/c check the frames against pymavlink's bytes on every target. */
+#if defined(__AVR__)
+#include <util/crc16.h>
+#define CRC_STEP(crc, byte) ((crc) = _crc_ccitt_update((crc), (byte)))
+#else
+#define CRC_STEP(crc, byte) crc_accumulate((byte), &(crc))
+#endif
+
+/* CRC of a frame in `frame`: bytes 1 .. header + payload, then CRC_EXTRA (one CRC step in the
+ * code: the extra byte is the loop's last). */
 static uint16_t frame_crc(const uint8_t *frame, uint8_t payload_len, uint8_t crc_extra)
 {
     uint16_t crc = X25_INIT_CRC;
-    uint8_t i;
-    for (i = 1u; i < (uint8_t)(WNC_MAVLINK_HEADER_LEN + payload_len); ++i) {
-        crc_accumulate(frame[i], &crc);
-    }
-    crc_accumulate(crc_extra, &crc);
+    const uint8_t *p = &frame[1];
+    uint8_t left = (uint8_t)(WNC_MAVLINK_HEADER_LEN + payload_len); /* header - STX + payload + 1 */
+    uint8_t b;
+    do {
+        b = (left == 1u) ? crc_extra : *p++;
+        CRC_STEP(crc, b);
+    } while (--left != 0u);
     return crc;
 }
 
@@ -326,13 +341,12 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
     uint8_t plen = d->buf[HDR_LEN];
     uint32_t msgid = msgid_of(d->buf);
     uint8_t p[WNC_MAX_PAYLOAD_LEN];
-    uint16_t crc = d->crc;
+    uint16_t crc = frame_crc(d->buf, plen, msg_crc_extra(msgid));
     uint16_t rx_crc;
     uint8_t n_slots;
     uint8_t slot;
     uint8_t repeat;
     d->state = (uint8_t)ST_IDLE;
-    crc_accumulate(msg_crc_extra(msgid), &crc);
     rx_crc = (uint16_t)((uint16_t)d->buf[WNC_MAVLINK_HEADER_LEN + plen] |
                         (uint16_t)((uint16_t)d->buf[WNC_MAVLINK_HEADER_LEN + plen + 1u] << 8));
     if (crc != rx_crc) {
@@ -384,43 +398,73 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
     return 1;
 }
 
+size_t wnc_dec_push_bytes(wnc_dec_t *d, const uint8_t *bytes, size_t n, wnc_frame_t *out,
+                          int *result)
+{
+    size_t i = 0u;
+    size_t k;
+    if ((d == NULL) || (out == NULL) || (result == NULL) || ((bytes == NULL) && (n > 0u))) {
+        if (result != NULL) {
+            *result = WNC_E_ARG;
+        }
+        return 0u;
+    }
+    *result = 0;
+    /* Bytes inside a frame are copied in runs up to the next point where the frame must be
+     * looked at (end of the header, end of the frame); the CRC is computed once per frame in
+     * on_frame(). So the per-byte cost is a copy, not a call and a CRC step. */
+    while (i < n) {
+        switch (d->state) {
+        case ST_SKIP:
+            k = n - i;
+            if (k > d->skip) {
+                k = d->skip;
+            }
+            d->skip = (uint16_t)(d->skip - k);
+            i += k;
+            if (d->skip == 0u) {
+                d->state = (uint8_t)ST_IDLE;
+            }
+            break;
+        case ST_FRAME:
+            WNC_ASSERT(d->idx < d->need);
+            k = (size_t)((d->idx < WNC_MAVLINK_HEADER_LEN) ? WNC_MAVLINK_HEADER_LEN : d->need) -
+                d->idx;
+            if (k > n - i) {
+                k = n - i;
+            }
+            memcpy(&d->buf[d->idx], &bytes[i], k);
+            d->idx = (uint8_t)(d->idx + k);
+            i += k;
+            if (d->idx == WNC_MAVLINK_HEADER_LEN) {
+                *result = on_header(d);
+                if (*result != 0) {
+                    return i;
+                }
+            } else if (d->idx == d->need) {
+                *result = on_frame(d, out);
+                return i;
+            }
+            break;
+        default:
+            if (bytes[i] == (uint8_t)WNC_MAVLINK_STX) {
+                d->buf[0] = bytes[i];
+                d->idx = 1u;
+                d->need = (uint8_t)WNC_FRAME_MAX_LEN; /* until the header says otherwise */
+                d->state = (uint8_t)ST_FRAME;
+            } else {
+                wnci_count(&d->cnt.bytes_discarded);
+            }
+            ++i;
+            break;
+        }
+    }
+    return i;
+}
+
 int wnc_dec_push(wnc_dec_t *d, uint8_t byte, wnc_frame_t *out)
 {
-    if ((d == NULL) || (out == NULL)) {
-        return WNC_E_ARG;
-    }
-    switch (d->state) {
-    case ST_SKIP:
-        if (--d->skip == 0u) {
-            d->state = (uint8_t)ST_IDLE;
-        }
-        return 0;
-    case ST_FRAME:
-        WNC_ASSERT(d->idx < WNC_FRAME_MAX_LEN);
-        d->buf[d->idx++] = byte;
-        if (d->idx < WNC_MAVLINK_HEADER_LEN) {
-            crc_accumulate(byte, &d->crc);
-            return 0;
-        }
-        if (d->idx == WNC_MAVLINK_HEADER_LEN) {
-            crc_accumulate(byte, &d->crc);
-            return on_header(d);
-        }
-        /* Payload bytes enter the CRC; CRC and signature bytes do not. */
-        if (d->idx <= (uint8_t)(WNC_MAVLINK_HEADER_LEN + d->buf[HDR_LEN])) {
-            crc_accumulate(byte, &d->crc);
-        }
-        return (d->idx == d->need) ? on_frame(d, out) : 0;
-    default:
-        if (byte == (uint8_t)WNC_MAVLINK_STX) {
-            d->buf[0] = byte;
-            d->idx = 1u;
-            d->need = (uint8_t)WNC_FRAME_MAX_LEN; /* until the header says otherwise */
-            d->crc = X25_INIT_CRC;
-            d->state = (uint8_t)ST_FRAME;
-        } else {
-            wnci_count(&d->cnt.bytes_discarded);
-        }
-        return 0;
-    }
+    int result;
+    (void)wnc_dec_push_bytes(d, &byte, 1u, out, &result);
+    return result;
 }

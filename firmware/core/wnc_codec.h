@@ -138,7 +138,6 @@ typedef struct wnc_dec {
     wnc_signing_t *signing;        /**< NULL: signed frames rejected; else key + last timestamp */
 #endif
     uint16_t skip;                 /**< bytes left to skip of an unknown-id frame */
-    uint16_t crc;                  /**< running CRC of the current frame */
     uint8_t state;                 /**< parser state */
     uint8_t idx;                   /**< bytes stored in buf */
     uint8_t need;                  /**< total bytes of the current frame */
@@ -168,10 +167,28 @@ void wnc_dec_set_signing(wnc_dec_t *d, wnc_signing_t *signing);
  * @param[out] out decoded frame, written only when 1 is returned.
  * @return 1: a valid frame completed and was written to *out; 0: need more bytes;
  *         WNC_REJ_*: the current frame was rejected (counted); WNC_E_ARG if d or out is NULL.
- * Cost: constant per byte (CRC accumulated on the fly; with WNC_WITH_SIGNING the last byte of a
- * signed frame costs two SHA-256 blocks). Re-entrant for distinct decoders.
+ * Cost: constant per byte except the last byte of a frame, which checks the frame's CRC
+ * (O(frame length); with WNC_WITH_SIGNING a signed frame also costs two SHA-256 blocks).
+ * Re-entrant for distinct decoders.
  */
 int wnc_dec_push(wnc_dec_t *d, uint8_t byte, wnc_frame_t *out);
+
+/**
+ * Feed bytes until one of them completes or rejects a frame, or all are consumed. The same
+ * state machine as wnc_dec_push() (feeding bytes[0..n) one by one gives the same results), but
+ * the bytes inside a frame are copied in runs: call it in a loop, advancing by its return value.
+ * @param d initialised decoder.
+ * @param bytes next bytes of the stream (may be NULL if n == 0).
+ * @param n number of bytes.
+ * @param[out] out decoded frame, written only when *result is 1.
+ * @param[out] result 1: a frame completed on the last consumed byte (in *out); WNC_REJ_*: the
+ *        last consumed byte completed a rejected header or frame (counted); 0: all n bytes were
+ *        consumed without either; WNC_E_ARG: d, out or result is NULL, or bytes is NULL with n > 0.
+ * @return number of bytes consumed (1..n when n > 0; 0 on WNC_E_ARG or n == 0).
+ * Cost: O(n) copies plus one CRC per completed frame. Re-entrant for distinct decoders.
+ */
+size_t wnc_dec_push_bytes(wnc_dec_t *d, const uint8_t *bytes, size_t n, wnc_frame_t *out,
+                          int *result);
 
 #ifdef __cplusplus
 }

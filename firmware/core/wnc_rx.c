@@ -150,16 +150,19 @@ int wnc_rx_push_frame(wnc_rx_t *rx, uint32_t now, const wnc_frame_t *f)
 
 int wnc_rx_push_bytes(wnc_rx_t *rx, uint32_t now, const uint8_t *bytes, size_t n)
 {
-    size_t i;
     int stored = 0;
+    int res;
+    size_t used;
     wnc_frame_t f;
     if ((rx == NULL) || ((bytes == NULL) && (n > 0u))) {
         return WNC_E_ARG;
     }
-    memset(&f, 0, sizeof f); /* written by wnc_dec_push() before use; silences LTO warnings */
-    for (i = 0u; i < n; ++i) {
-        if ((wnc_dec_push(&rx->dec, bytes[i], &f) == 1) && (wnc_rx_push_frame(rx, now, &f) == 1) &&
-            (stored < 0x7FFF)) {
+    memset(&f, 0, sizeof f); /* written by the decoder before use; silences LTO warnings */
+    while (n > 0u) {
+        used = wnc_dec_push_bytes(&rx->dec, bytes, n, &f, &res);
+        bytes += used;
+        n -= used;
+        if ((res == 1) && (wnc_rx_push_frame(rx, now, &f) == 1) && (stored < 0x7FFF)) {
             ++stored;
         }
     }

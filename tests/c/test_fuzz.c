@@ -115,6 +115,85 @@ static void fuzz_mutations(void)
     CHECK(recovered == trials);
 }
 
+/* wnc_dec_push_bytes() over random chunks of a stream (valid, mutated and foreign frames,
+ * garbage) gives the same results, frames and counters as wnc_dec_push() byte by byte. */
+static void fuzz_chunked_equals_bytewise(void)
+{
+    static uint8_t stream[400]; /* small: the AVR builds of the suite have 2 KiB of RAM */
+    wnc_dec_t one;
+    wnc_dec_t many;
+    wnc_frame_t f;
+    wnc_frame_t g;
+    size_t len = 0u;
+    size_t n = 0u;
+    size_t i = 0u;
+    uint32_t trial;
+    uint32_t frames = 0u;
+    uint32_t trials = 60u * WT_SCALE;
+    for (trial = 0u; trial < trials; ++trial) {
+        int mismatch = 0;
+        n = 0u;
+        while (n + WNC_FRAME_MAX_LEN + 4u < sizeof stream) {
+            uint32_t what = wt_below(8u);
+            if (what < 5u) { /* a valid frame, sometimes mutated or with a foreign id */
+                random_frame(&f);
+                CHECK(wnc_encode(&f, &stream[n], WNC_FRAME_MAX_LEN, &len) == WNC_OK);
+                if (what == 3u) {
+                    stream[n + wt_below((uint32_t)len)] ^= (uint8_t)(1u + wt_below(255u));
+                } else if (what == 4u) {
+                    stream[n + 7u] ^= 0x40u; /* unknown message id: its length is skipped */
+                }
+                n += len;
+            } else {
+                uint32_t k = 1u + wt_below(4u);
+                while (k-- > 0u) {
+                    uint32_t r = wt_rand();
+                    stream[n++] = ((r & 3u) == 0u) ? (uint8_t)WNC_MAVLINK_STX : (uint8_t)(r >> 8);
+                }
+            }
+        }
+        wnc_dec_init(&one);
+        wnc_dec_init(&many);
+        i = 0u;
+        while (i < n) {
+            size_t chunk = (size_t)(1u + wt_below(64u));
+            size_t end = (i + chunk < n) ? i + chunk : n;
+            while (i < end) {
+                int res = 0;
+                int expect = 0;
+                size_t used = wnc_dec_push_bytes(&many, &stream[i], end - i, &g, &res);
+                size_t j;
+                mismatch |= (used < 1u) || (used > end - i);
+                for (j = 0u; j < used; ++j) {
+                    int rc = wnc_dec_push(&one, stream[i + j], &f);
+                    /* Only the last consumed byte may end a frame or a header. */
+                    mismatch |= (j + 1u != used) && (rc != 0);
+                    expect = rc;
+                }
+                mismatch |= (res != expect);
+                if (res == 1) {
+                    mismatch |= (memcmp(&f, &g, sizeof f) != 0);
+                    frames++;
+                }
+                i += used;
+            }
+        }
+        CHECK(!mismatch);
+        CHECK(memcmp(&one.cnt, &many.cnt, sizeof one.cnt) == 0);
+        CHECK(one.state == many.state && one.idx == many.idx);
+    }
+    CHECK(frames > 0u);
+    /* Argument errors. */
+    {
+        int res = 0;
+        CHECK(wnc_dec_push_bytes(NULL, stream, 1u, &f, &res) == 0u && res == WNC_E_ARG);
+        CHECK(wnc_dec_push_bytes(&one, NULL, 1u, &f, &res) == 0u && res == WNC_E_ARG);
+        CHECK(wnc_dec_push_bytes(&one, stream, 1u, NULL, &res) == 0u && res == WNC_E_ARG);
+        CHECK(wnc_dec_push_bytes(&one, stream, 1u, &f, NULL) == 0u);
+        CHECK(wnc_dec_push_bytes(&one, NULL, 0u, &f, &res) == 0u && res == 0);
+    }
+}
+
 /* Random frames and garbage into a receiver: counters add up, nothing crashes. */
 static void fuzz_receiver(void)
 {
@@ -155,5 +234,6 @@ void test_fuzz(void)
     wt_seed(777u);
     fuzz_random_bytes();
     fuzz_mutations();
+    fuzz_chunked_equals_bytewise();
     fuzz_receiver();
 }
