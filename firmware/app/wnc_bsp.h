@@ -68,7 +68,7 @@ void bsp_debug_pin(uint8_t level);
 
 /** Counters of bytes lost in the BSP's rings (never decremented). */
 typedef struct bsp_counters {
-    uint32_t rx_overflow; /**< received bytes dropped: ring full */
+    uint32_t rx_overflow; /**< received bytes dropped: ring full (AVR: saturates at 255) */
     uint32_t tx_overflow; /**< bytes not queued: ring full */
 } bsp_counters_t;
 

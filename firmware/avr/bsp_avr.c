@@ -30,6 +30,7 @@
 #include <avr/io.h>
 #include <avr/sleep.h>
 #include <avr/wdt.h>
+#include <string.h>
 #include <util/atomic.h>
 
 #include "wnc_app_config.h"
@@ -44,7 +45,13 @@
 #error "WNC_APP_TICK_HZ must be F_CPU/64 on AVR (Timer1 prescaler 64)"
 #endif
 
-#define RING 64u /* bytes per ring: > two frames of either kind */
+#define RING 64u /* bytes per ring: > two frames of either kind; a power of two (index mask) */
+#if (RING & (RING - 1u)) != 0u || RING > 256u
+#error "RING must be a power of two <= 256"
+#endif
+/* Single producer, single consumer: only the interrupt handler writes `head` of a receive ring
+ * and `tail` of a transmit ring, only the main loop the other index; both are single bytes (read
+ * and written atomically on AVR), so neither side needs to disable interrupts to copy. */
 typedef struct {
     volatile uint8_t buf[RING];
     volatile uint8_t head, tail; /* head: next write, tail: next read */
@@ -58,7 +65,10 @@ static uint16_t sub_ticks_cfg;
  * (file comment). 600 us covers the decode of a batch (a downlink frame plus bench frames). */
 #define DEFER_TICKS ((uint16_t)(600ul * WNC_APP_TICK_HZ / 1000000ul))
 static uint16_t defer_from;      /* TCNT1 from which a ready batch waits for the tick */
-static volatile uint32_t rx_overflow, tx_overflow;
+/* Overflow counts. The receive one is written in the RX interrupt, so it is 8 bit (a wider
+ * increment there makes every byte's handler save more registers); it saturates at 255. */
+static volatile uint8_t rx_overflow;
+static volatile uint32_t tx_overflow;
 
 #if defined(__AVR_ATmega2560__)
 #define N_UART 2u /* index 0: radio on USART1, index 1: bench on USART0 */
@@ -78,89 +88,93 @@ static ring_t rx_ring[N_UART], tx_ring[N_UART];
 
 static uint8_t uart_of(uint8_t stream) { return (N_UART == 1u) ? 0u : stream; }
 
-static uint8_t ring_put(ring_t *r, uint8_t b) {
-    uint8_t next = (uint8_t)((r->head + 1u) % RING);
-    if (next == r->tail) return 0;
-    r->buf[r->head] = b;
-    r->head = next;
-    return 1;
-}
-
-static uint8_t ring_get(ring_t *r, uint8_t *b) {
-    if (r->tail == r->head) return 0;
-    *b = r->buf[r->tail];
-    r->tail = (uint8_t)((r->tail + 1u) % RING);
-    return 1;
-}
-
 static uint16_t ubrr_for(uint32_t baud) { return (uint16_t)((F_CPU / (16ul * baud)) - 1ul); }
 
-/* Frame-boundary tracker of one UART, run in the RX interrupt: position in the current frame and
- * its total length (0: not yet known). Bytes outside frames end a "frame" of one byte. */
+/* Frame-boundary tracker of one UART, run in the RX interrupt (same length rules as
+ * wnc_demux_push(): MAVLink 2 = STX, len, incompat flags, 10 + len + 2 bytes, + 13 if signed;
+ * bench = STX, two id bytes, dlc, 5 + dlc bytes). Bytes outside frames end a "frame" of one byte.
+ * Most bytes are inside a frame body, where the handler only counts down `left`. */
+enum { TRK_HUNT, TRK_MAV_LEN, TRK_MAV_FLAGS, TRK_BENCH_ID0, TRK_BENCH_ID1, TRK_BENCH_DLC, TRK_BODY };
 typedef struct {
-    uint16_t pos;  /* a signed MAVLink 2 frame has up to 10 + 255 + 2 + 13 bytes */
-    uint16_t need;
-    uint8_t bench; /* 1: bench frame, 0: MAVLink 2 */
+    uint16_t left; /* bytes of the frame after the current one (TRK_BODY); a signed MAVLink 2
+                      frame has up to 10 + 255 + 2 + 13 bytes */
+    uint8_t st;
 } frame_track_t;
 
 static frame_track_t track[N_UART];
 
-/* 1 if byte `b` ends a frame (same length rules as wnc_demux_push()). Constant time. */
-static uint8_t frame_end(frame_track_t *t, uint8_t b) {
-    if (t->pos == 0u) {
-        if (b == WNC_MAVLINK_STX) t->bench = 0u;
-        else if (b == WNC_BENCH_STX) t->bench = 1u;
-        else return 1u;
-        t->need = 0u;
-    }
-    t->pos++;
-    if (!t->bench) {
-        if (t->pos == 2u) t->need = (uint16_t)(WNC_MAVLINK_HEADER_LEN + b + 2u);
-        if (t->pos == 3u && (b & 0x01u)) t->need = (uint16_t)(t->need + WNC_MAVLINK_SIGNATURE_LEN);
-    } else if (t->pos == 4u) {
-        t->need = (uint16_t)(5u + (b > WNC_BENCH_MAX_DLC ? 0u : b));
-    }
-    if (t->need != 0u && t->pos >= t->need) {
-        t->pos = 0u;
+/* 1 if byte `b` ends a frame. Constant time. */
+static inline uint8_t frame_end(frame_track_t *t, uint8_t b) {
+    if (t->st == TRK_BODY) { /* the common case first */
+        if (--t->left != 0u) return 0u;
+        t->st = TRK_HUNT;
         return 1u;
     }
-    return 0u;
+    switch (t->st) {
+    case TRK_HUNT:
+        if (b == WNC_MAVLINK_STX) t->st = TRK_MAV_LEN;
+        else if (b == WNC_BENCH_STX) t->st = TRK_BENCH_ID0;
+        else return 1u;
+        return 0u;
+    case TRK_MAV_LEN: /* after the flags byte come header + payload + CRC - 3 bytes */
+        t->left = (uint16_t)(WNC_MAVLINK_HEADER_LEN + 2u - 3u + b);
+        t->st = TRK_MAV_FLAGS;
+        return 0u;
+    case TRK_MAV_FLAGS:
+        if (b & 0x01u) t->left = (uint16_t)(t->left + WNC_MAVLINK_SIGNATURE_LEN);
+        t->st = TRK_BODY;
+        return 0u;
+    case TRK_BENCH_DLC: /* after the dlc byte come dlc data bytes and the check byte */
+        t->left = (uint16_t)(1u + (b > WNC_BENCH_MAX_DLC ? 0u : b));
+        t->st = TRK_BODY;
+        return 0u;
+    default: /* TRK_BENCH_ID0, TRK_BENCH_ID1 */
+        t->st++;
+        return 0u;
+    }
 }
 
-static void rx_byte(uint8_t u, uint8_t b) {
+static inline void rx_byte(uint8_t u, uint8_t b) {
     ring_t *r = &rx_ring[u];
-    if (!ring_put(r, b)) rx_overflow++;
-    if (frame_end(&track[u], b) || (uint8_t)((uint8_t)(r->head - r->tail) % RING) >= RING / 2u) {
+    uint8_t h = r->head;
+    uint8_t next = (uint8_t)((h + 1u) & (RING - 1u));
+    uint8_t tail = r->tail;
+    if (next != tail) {
+        r->buf[h] = b;
+        r->head = next;
+    } else {
+        if (rx_overflow != 0xFFu) rx_overflow++;
+        rx_wake = 1u; /* full: the main loop must drain */
+    }
+    if (frame_end(&track[u], b) || (uint8_t)((uint8_t)(next - tail) & (RING - 1u)) >= RING / 2u) {
         rx_wake = 1u;
     }
 }
 
-static uint8_t tx_next(uint8_t u, uint8_t *b) { return ring_get(&tx_ring[u], b); }
+/* UDRE handler body: next byte of ring u to the UART, or stop the interrupt when empty. */
+#define TX_NEXT(u, udr, ucsrb, udrie)                                                             \
+    do {                                                                                          \
+        uint8_t t_ = tx_ring[u].tail;                                                             \
+        if (t_ != tx_ring[u].head) {                                                              \
+            udr = tx_ring[u].buf[t_];                                                             \
+            tx_ring[u].tail = (uint8_t)((t_ + 1u) & (RING - 1u));                                 \
+        } else {                                                                                  \
+            ucsrb &= (uint8_t)~(1u << (udrie));                                                   \
+        }                                                                                         \
+    } while (0)
 
 #if defined(__AVR_ATmega2560__)
 ISR(USART1_RX_vect) { rx_byte(0, UDR1); }
 ISR(USART0_RX_vect) { rx_byte(1, UDR0); }
-ISR(USART1_UDRE_vect) {
-    uint8_t b;
-    if (tx_next(0, &b)) UDR1 = b;
-    else UCSR1B &= (uint8_t)~(1u << UDRIE1);
-}
-ISR(USART0_UDRE_vect) {
-    uint8_t b;
-    if (tx_next(1, &b)) UDR0 = b;
-    else UCSR0B &= (uint8_t)~(1u << UDRIE0);
-}
+ISR(USART1_UDRE_vect) { TX_NEXT(0, UDR1, UCSR1B, UDRIE1); }
+ISR(USART0_UDRE_vect) { TX_NEXT(1, UDR0, UCSR0B, UDRIE0); }
 static void uart_kick(uint8_t u) {
     if (u == 0u) UCSR1B |= (uint8_t)(1u << UDRIE1);
     else UCSR0B |= (uint8_t)(1u << UDRIE0);
 }
 #else
 ISR(USART_RX_vect) { rx_byte(0, UDR0); }
-ISR(USART_UDRE_vect) {
-    uint8_t b;
-    if (tx_next(0, &b)) UDR0 = b;
-    else UCSR0B &= (uint8_t)~(1u << UDRIE0);
-}
+ISR(USART_UDRE_vect) { TX_NEXT(0, UDR0, UCSR0B, UDRIE0); }
 static void uart_kick(uint8_t u) {
     (void)u;
     UCSR0B |= (uint8_t)(1u << UDRIE0);
@@ -241,28 +255,48 @@ uint8_t bsp_take_tick(void) {
 
 uint8_t bsp_streams_shared(void) { return N_UART == 1u; }
 
+/* Copy n bytes out of / into a ring from index `at`, in at most two runs (the wrap). The ring's
+ * bytes in that range belong to the caller's side until it publishes the new index (SPSC), so
+ * dropping `volatile` for the copy is safe; the index reads and writes stay volatile. */
+static void ring_copy_out(const ring_t *r, uint8_t at, uint8_t *dst, uint8_t n) {
+    uint8_t first = (uint8_t)(RING - at) < n ? (uint8_t)(RING - at) : n;
+    memcpy(dst, (const uint8_t *)&r->buf[at], first);
+    memcpy(dst + first, (const uint8_t *)&r->buf[0], (size_t)(n - first));
+}
+
+static void ring_copy_in(ring_t *r, uint8_t at, const uint8_t *src, uint8_t n) {
+    uint8_t first = (uint8_t)(RING - at) < n ? (uint8_t)(RING - at) : n;
+    memcpy((uint8_t *)&r->buf[at], src, first);
+    memcpy((uint8_t *)&r->buf[0], src + first, (size_t)(n - first));
+}
+
 size_t bsp_read(uint8_t stream, uint8_t *buf, size_t cap) {
     ring_t *r = &rx_ring[uart_of(stream)];
-    size_t n = 0;
     /* A due tick comes first: the main loop's drain stops between chunks, so that a batch of
      * received bytes delays the tick work by at most one chunk (the bytes stay in the ring). */
     if (tick_flag) return 0;
-    /* One critical section for the whole copy (at most `cap` bytes, a few us). */
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        while (n < cap && ring_get(r, &buf[n])) n++;
-    }
+    const uint8_t t = r->tail;
+    uint8_t n = (uint8_t)((uint8_t)(r->head - t) & (RING - 1u)); /* later bytes: next call */
+    if (n > cap) n = (uint8_t)cap;
+    ring_copy_out(r, t, buf, n);
+    r->tail = (uint8_t)((uint8_t)(t + n) & (RING - 1u));
     return n;
 }
 
 size_t bsp_write(uint8_t stream, const uint8_t *buf, size_t n) {
     uint8_t u = uart_of(stream);
-    size_t i = 0;
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        while (i < n && ring_put(&tx_ring[u], buf[i])) i++;
-    }
-    if (i < n) tx_overflow += (uint32_t)(n - i);
-    if (i > 0u) uart_kick(u);
-    return i;
+    ring_t *r = &tx_ring[u];
+    const uint8_t h = r->head;
+    /* Free space: one slot stays empty (head == tail means empty); space the UART frees after
+     * this read is used by the next call. */
+    uint8_t room = (uint8_t)((uint8_t)((uint8_t)(r->tail - h) - 1u) & (RING - 1u));
+    uint8_t k = room;
+    if (n < (size_t)room) k = (uint8_t)n;
+    ring_copy_in(r, h, buf, k);
+    r->head = (uint8_t)((uint8_t)(h + k) & (RING - 1u));
+    if (k < n) tx_overflow += (uint32_t)(n - k);
+    if (k > 0u) uart_kick(u);
+    return k;
 }
 
 /* End of an ADC conversion: only wakes the CPU from the idle sleep in bsp_adc_read(). */
@@ -310,7 +344,9 @@ void bsp_idle(void) {
     /* Sleep until the tick or the end of a frame (see the file comment). Other wake-ups (a
      * transmitted byte, a byte inside a frame) only re-check the two flags and sleep again.
      * The awake pin stays low during that check (a few cycles, like the interrupt handlers it
-     * follows), so that the pin has two edges per main-loop pass, not per interrupt. */
+     * follows), so that the pin has two edges per main-loop pass, not per interrupt. (Leaving
+     * the sleep enable bit set for good would save four instructions per wake-up; tried: in
+     * simavr 1.6 the image then lost ticks and its load doubled. Not understood, so not done.) */
     cli();
     DEBUG_PORT &= (uint8_t)~(1u << AWAKE_BIT);
     while (!tick_flag && (!rx_wake || TCNT1 >= defer_from)) {
@@ -321,7 +357,7 @@ void bsp_idle(void) {
         cli();
     }
     rx_wake = 0u;
-    DEBUG_PORT |= (uint8_t)(1u << AWAKE_BIT); /* after the waking ISR: ISRs count as asleep */
+    DEBUG_PORT |= (uint8_t)(1u << AWAKE_BIT); /* after the waking ISR: not in the pin's duty */
     sei();
 }
 
