@@ -168,7 +168,8 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
     ------
     ValueError
         On a missing key, T_s not a whole number of ticks divisible by r_p, r_p < 2, a command
-        whose safe value lies outside [min, max], or duplicate channels.
+        whose range is empty (min >= max), whose safe value lies outside [min, max], or
+        duplicate channels.
     FileNotFoundError
         If the file does not exist.
 
@@ -209,6 +210,8 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
     if abs(ticks - round(ticks)) > 1e-9 * ticks or round(ticks) % cfg.repeats:
         raise ValueError(f"{path}: T_s = {cfg.slot_s} s is not a multiple of r_p ticks")
     for c in cfg.commands:
+        if not c.min < c.max:
+            raise ValueError(f"{path}: range of {c.name} is empty: min {c.min} >= max {c.max}")
         if not c.min <= c.safe <= c.max:
             raise ValueError(f"{path}: safe value of {c.name} outside [{c.min}, {c.max}]")
     for kind, chans in (

@@ -15,11 +15,15 @@
  * 0 while a tick is due, so a long batch delays the tick work by one chunk at most. */
 #define DRAIN_CHUNK 32u
 
+/* Bench frames share the radio UART only in the board-in-the-loop image on a board with one
+ * UART (the Uno); otherwise the radio bytes skip the application's demultiplexer. */
 static void drain(wnc_app_t *app, uint8_t stream) {
     uint8_t buf[DRAIN_CHUNK];
     size_t n;
+    const uint8_t radio_only = stream == BSP_RADIO && !(WNC_APP_HIL && bsp_streams_shared());
     while ((n = bsp_read(stream, buf, sizeof buf)) > 0) {
-        (void)wnc_app_on_bytes(app, stream, bsp_now(), buf, n);
+        if (radio_only) (void)wnc_app_on_radio_bytes(app, bsp_now(), buf, n);
+        else (void)wnc_app_on_bytes(app, stream, bsp_now(), buf, n);
     }
 }
 
@@ -33,35 +37,29 @@ static void read_sensors(wnc_app_t *app) {
     wnc_app_set_measured(app, v);
 }
 
-/* PWM duty = (u - min) * top / (max - min) + 1/2 (wnc_app_pwm_duty()), rewritten as
- * u * gain + offset with gain = top / (max - min) and offset = 1/2 - min * gain computed once at
- * start-up: per tick one multiply and one add per command instead of a float division (~1 k AVR
- * cycles each), and the clip to [0, top] on the integer. app->command is always within
- * [min, max] (saturated by wnc_app_downlink(), or the safe value, which hil/node_config.py checks
- * to lie in [min, max]; saturate() maps NaN to min), so the clip only guards against rounding. */
-typedef struct {
-    float gain;   /* duty counts per command unit, top / (max - min) */
-    float offset; /* 1/2 - min * gain: rounds to the nearest count */
-} pwm_map_t;
-
-static void pwm_map_init(pwm_map_t map[WNC_APP_N_COMMANDS]) {
+/* The commands are reconstructed in PWM counts + 1/2 (wnc_app_set_output_units()): duty =
+ * (u - min) * top / (max - min) + 1/2, i.e. gain = top / (max - min), offset = 1/2 - min * gain,
+ * so that the tick converts no command (a float multiply and add each, ~250 AVR cycles) and the
+ * truncation of the saturated value in [1/2, top + 1/2] is the rounding to the nearest count. */
+static void use_pwm_units(wnc_app_t *app) {
     static const float cmd_min[WNC_APP_N_COMMANDS] = WNC_APP_CMD_MIN;
     static const float cmd_max[WNC_APP_N_COMMANDS] = WNC_APP_CMD_MAX;
+    float gain[WNC_APP_N_COMMANDS], offset[WNC_APP_N_COMMANDS];
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
-        map[i].gain = (float)bsp_pwm_top() / (cmd_max[i] - cmd_min[i]);
-        map[i].offset = 0.5f - cmd_min[i] * map[i].gain;
+        gain[i] = (float)bsp_pwm_top() / (cmd_max[i] - cmd_min[i]);
+        offset[i] = 0.5f - cmd_min[i] * gain[i];
     }
+    (void)wnc_app_set_output_units(app, gain, offset); /* max > min: checked by hil/node_config.py */
 }
 
-static void write_actuators(const wnc_app_t *app, const pwm_map_t map[WNC_APP_N_COMMANDS]) {
+static void write_actuators(const wnc_app_t *app) {
     static const uint8_t channel[WNC_APP_N_COMMANDS] = WNC_APP_PWM_CHANNELS;
     const uint16_t top = bsp_pwm_top();
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
-        /* In [0, top + 1/2] up to rounding (app->command within [min, max], never NaN), so the
-         * conversion is defined; truncation of x >= 0 is the rounding to nearest of the duty. */
-        int32_t d = (int32_t)(app->command[i] * map[i].gain + map[i].offset);
-        if (d < 0) d = 0;
-        bsp_pwm_write(channel[i], (uint16_t)(d > (int32_t)top ? top : d));
+        /* app->command is saturated to [1/2, top + 1/2] (never NaN), so the conversion is
+         * defined; the clip guards against rounding at the top. */
+        uint16_t d = (uint16_t)app->command[i];
+        bsp_pwm_write(channel[i], d > top ? top : d);
     }
 }
 #endif
@@ -76,9 +74,8 @@ int main(void) {
         }
     }
 #if !WNC_APP_HIL
-    pwm_map_t pwm_map[WNC_APP_N_COMMANDS]; /* main() never returns: lives for the whole run */
-    pwm_map_init(pwm_map);
-    write_actuators(&app, pwm_map); /* safe values from the first instant */
+    use_pwm_units(&app);
+    write_actuators(&app); /* safe values from the first instant */
 #endif
     for (;;) {
         bsp_watchdog_kick();
@@ -107,7 +104,7 @@ int main(void) {
         size_t n = wnc_app_bench_report(&app, now, report, sizeof report);
         (void)bsp_write(BSP_BENCH, report, n);
 #else
-        write_actuators(&app, pwm_map);
+        write_actuators(&app);
 #endif
         bsp_debug_pin(0);
         drain(&app, BSP_RADIO);

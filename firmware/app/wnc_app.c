@@ -35,8 +35,38 @@ int wnc_app_init(wnc_app_t *app, uint32_t now) {
     if (rc != WNC_OK) return rc;
     wnc_bench_dec_init(&app->bench);
     app->safe = 1u;
+    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) app->out_gain[i] = 1.0f;
+    memcpy(app->out_min, cmd_min, sizeof app->out_min);
+    memcpy(app->out_max, cmd_max, sizeof app->out_max);
+    memcpy(app->out_safe, cmd_safe, sizeof app->out_safe);
     memcpy(app->command, cmd_safe, sizeof app->command);
     return WNC_OK;
+}
+
+/* x finite: not NaN, not +-inf (x - x is 0 only for finite x). */
+static int finite_f(float x) { return x - x == 0.0f; }
+
+int wnc_app_set_output_units(wnc_app_t *app, const float gain[WNC_APP_N_COMMANDS],
+                             const float offset[WNC_APP_N_COMMANDS]) {
+    if (!app || !gain || !offset || app->cnt.ticks != 0u) return WNC_E_ARG;
+    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+        if (!finite_f(gain[i]) || !(gain[i] > 0.0f) || !finite_f(offset[i])) return WNC_E_ARG;
+    }
+    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+        app->out_gain[i] = gain[i];
+        app->out_offset[i] = offset[i];
+        app->out_min[i] = gain[i] * cmd_min[i] + offset[i];
+        app->out_max[i] = gain[i] * cmd_max[i] + offset[i];
+        app->out_safe[i] = gain[i] * cmd_safe[i] + offset[i];
+    }
+    memcpy(app->command, app->out_safe, sizeof app->command);
+    return WNC_OK;
+}
+
+int wnc_app_on_radio_bytes(wnc_app_t *app, uint32_t now, const uint8_t *bytes, size_t n) {
+    if (!app || !bytes) return 0;
+    int got = wnc_rx_push_bytes(&app->rx, now, bytes, n);
+    return got > 0 ? got : 0;
 }
 
 /* Sensor frames SENSORS_0..SENSORS_last arrive in order and fill a staging vector; the vector
@@ -111,14 +141,15 @@ float wnc_app_scale_adc(uint8_t i, uint16_t counts) {
     return i < WNC_APP_N_MEASURED ? adc_offset[i] + adc_scale[i] * (float)counts : 0.0f;
 }
 
-static float saturate(uint8_t i, float u) {
-    if (!(u >= cmd_min[i])) return cmd_min[i]; /* also catches NaN */
-    return u > cmd_max[i] ? cmd_max[i] : u;
+/* u clipped to [lo, hi]; NaN gives lo. */
+static float clip(float u, float lo, float hi) {
+    if (!(u >= lo)) return lo;
+    return u > hi ? hi : u;
 }
 
 uint16_t wnc_app_pwm_duty(uint8_t i, float u, uint16_t top) {
     if (i >= WNC_APP_N_COMMANDS) return 0;
-    float x = (saturate(i, u) - cmd_min[i]) / (cmd_max[i] - cmd_min[i]);
+    float x = (clip(u, cmd_min[i], cmd_max[i]) - cmd_min[i]) / (cmd_max[i] - cmd_min[i]);
     return (uint16_t)(x * (float)top + 0.5f);
 }
 
@@ -140,7 +171,11 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now) {
     wnc_rx_out_t out;
     if (wnc_rx_tick(&app->rx, now, &out) == 1) {
         if (out.flags & WNC_RX_FLAG_COMPLETE) {
-            (void)wnc_recon_push(&app->recon, out.t_release, out.value);
+            float v[WNC_APP_N_COMMANDS];
+            for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+                v[i] = app->out_gain[i] * out.value[i] + app->out_offset[i];
+            }
+            (void)wnc_recon_push(&app->recon, out.t_release, v);
             app->t_last_complete = out.t_release;
             app->have_complete = 1u;
             if (app->fresh < WNC_APP_FRESH_TO_RECOVER) app->fresh++;
@@ -158,10 +193,12 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now) {
 
     float u[WNC_APP_N_COMMANDS];
     if (safe || wnc_recon_eval(&app->recon, WNC_RECON_DQI, now, u) < 0) {
-        memcpy(app->command, cmd_safe, sizeof app->command);
+        memcpy(app->command, app->out_safe, sizeof app->command);
         return 1;
     }
-    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) app->command[i] = saturate(i, u[i]);
+    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+        app->command[i] = clip(u[i], app->out_min[i], app->out_max[i]);
+    }
     return 0;
 }
 

@@ -58,7 +58,13 @@ typedef struct wnc_app {
     uint8_t safe;                        /**< 1 while outputs are the safe values */
     float measured[WNC_APP_N_MEASURED];  /**< latest sensor values (SI) */
     float bench_stage[WNC_APP_N_MEASURED]; /**< sensor vector being received (bench link) */
-    float command[WNC_APP_N_COMMANDS];   /**< latest actuator values (SI, saturated) */
+    float command[WNC_APP_N_COMMANDS];   /**< latest actuator values (output units, saturated) */
+    /* Output units (wnc_app_set_output_units()): out = gain * u + offset of the SI command u. */
+    float out_gain[WNC_APP_N_COMMANDS];   /**< output units per SI unit (> 0) */
+    float out_offset[WNC_APP_N_COMMANDS]; /**< output value of u = 0 */
+    float out_min[WNC_APP_N_COMMANDS];    /**< saturation limits and safe values, output units */
+    float out_max[WNC_APP_N_COMMANDS];
+    float out_safe[WNC_APP_N_COMMANDS];
 } wnc_app_t;
 
 /**
@@ -66,6 +72,27 @@ typedef struct wnc_app {
  * @return WNC_OK, or a core error code if the generated configuration is invalid.
  */
 int wnc_app_init(wnc_app_t *app, uint32_t now);
+
+/**
+ * Choose the units the commands are reconstructed, saturated and held in (app->command):
+ * out = gain[i] * u + offset[i] of the SI command u, e.g. PWM counts, so that the tick converts
+ * nothing per command (the released vectors are converted once per cycle; the reconstruction is
+ * linear, so reconstructing converted samples gives the converted reconstruction). Saturation
+ * limits and safe values are converted with the same map (gain > 0 keeps their order). After
+ * wnc_app_init() the units are SI (gain 1, offset 0).
+ * @pre app initialised, no tick run yet (cnt.ticks == 0): the history is in the old units.
+ * @return WNC_OK; WNC_E_ARG if a pointer is NULL, a tick has run, or a gain is not a finite
+ *         positive number or an offset not finite (nothing changed).
+ */
+int wnc_app_set_output_units(wnc_app_t *app, const float gain[WNC_APP_N_COMMANDS],
+                             const float offset[WNC_APP_N_COMMANDS]);
+
+/**
+ * Feed bytes received at `now` from a radio UART that carries only radio frames (no bench
+ * frames): straight to the core receiver, without the demultiplexer of wnc_app_on_bytes().
+ * @return number of command frames stored by the receiver (0 if app or bytes is NULL).
+ */
+int wnc_app_on_radio_bytes(wnc_app_t *app, uint32_t now, const uint8_t *bytes, size_t n);
 
 /**
  * Feed bytes received at `now` on input stream `stream` (BSP_RADIO or BSP_BENCH; on a shared UART
@@ -100,7 +127,8 @@ void wnc_app_uplink(wnc_app_t *app, uint32_t now, uint8_t *frame, size_t *frame_
 
 /**
  * Second half of the tick: release a command vector if due, reconstruct, saturate, safe state.
- * @return 1 if the outputs are in the safe state, 0 otherwise; app->command holds the values.
+ * @return 1 if the outputs are in the safe state, 0 otherwise; app->command holds the values
+ *         (output units, see wnc_app_set_output_units()).
  * Cost: O(n_c + WNC_RX_LOCK_WINDOW).
  */
 int wnc_app_downlink(wnc_app_t *app, uint32_t now);

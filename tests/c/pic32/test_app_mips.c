@@ -18,6 +18,11 @@
  * frame once its length is known; fed in chunks of random size, a mixed stream (radio frames,
  * bench frames, stray bytes, a signed foreign MAVLink frame) must leave the node in exactly the
  * state it reaches with one byte per call (where no skip is possible). Exit code 1 otherwise.
+ *
+ * Then check_output_units(): a node whose commands are in output units (gain, offset: the PWM
+ * counts of the real image) and fed through wnc_app_on_radio_bytes() applies gain * u + offset
+ * of what a node in SI units fed through wnc_app_on_bytes() applies, to float rounding, with the
+ * same receiver counters; bad gains and a late call are refused. Exit code 1 otherwise.
  */
 #include <stdio.h>
 #include <string.h>
@@ -123,9 +128,75 @@ static int check_demux_skip(void) {
     return fail;
 }
 
+static int check_output_units(void) {
+    static wnc_app_t si, out;
+    static wnc_tx_t g;
+    const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
+                                 WNC_APP_DOWNLINK_ID, GROUND_SYSID, GROUND_COMPID};
+    float gain[WNC_APP_N_COMMANDS], offset[WNC_APP_N_COMMANDS];
+    int fail = 0, live = 0;
+    float worst = 0.0f;
+    (void)wnc_app_init(&si, 0u);
+    (void)wnc_app_init(&out, 0u);
+    (void)wnc_tx_init(&g, &down, 0u, 0u);
+    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+        gain[i] = 255.0f / (cmd_max[i] - cmd_min[i]);
+        offset[i] = 0.5f - cmd_min[i] * gain[i];
+    }
+    /* Refused: non-positive, NaN or infinite gain, infinite offset; nothing changes. */
+    float bad[WNC_APP_N_COMMANDS];
+    const float zero = 0.0f;
+    const float specials[4] = {0.0f, -1.0f, zero / zero, 1.0f / zero};
+    for (unsigned k = 0; k < 4u; k++) {
+        memcpy(bad, gain, sizeof bad);
+        bad[WNC_APP_N_COMMANDS - 1u] = specials[k];
+        fail |= wnc_app_set_output_units(&out, bad, offset) != WNC_E_ARG;
+    }
+    memcpy(bad, offset, sizeof bad);
+    bad[0] = 1.0f / zero;
+    fail |= wnc_app_set_output_units(&out, gain, bad) != WNC_E_ARG;
+    fail |= memcmp(out.command, si.command, sizeof si.command) != 0; /* still SI safe values */
+    fail |= wnc_app_set_output_units(&out, gain, offset) != WNC_OK;
+    for (uint32_t k = 0; k < 240u && !fail; k++) {
+        uint32_t now = k * SUB_TICKS;
+        float u[WNC_APP_N_COMMANDS];
+        for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+            /* Inside the range with excursions beyond it (saturation), a non-zero curvature. */
+            float x = (float)k / 240.0f;
+            u[i] = cmd_min[i] + (cmd_max[i] - cmd_min[i]) * (-0.1f + 1.2f * x * x);
+        }
+        uint8_t frame[WNC_FRAME_MAX_LEN];
+        size_t len = 0;
+        if (wnc_tx_tick(&g, now, u, frame, sizeof frame, &len) == 1) {
+            (void)wnc_app_on_bytes(&si, BSP_RADIO, now, frame, len);
+            (void)wnc_app_on_radio_bytes(&out, now, frame, len);
+        }
+        uint8_t up[WNC_FRAME_MAX_LEN];
+        size_t up_len = 0;
+        int safe_si = wnc_app_tick(&si, now, up, &up_len);
+        int safe_out = wnc_app_tick(&out, now, up, &up_len);
+        fail |= safe_si != safe_out;
+        live += !safe_si;
+        for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+            float want = gain[i] * si.command[i] + offset[i];
+            float err = out.command[i] - want;
+            err = err < 0.0f ? -err : err;
+            if (err > worst) worst = err;
+            fail |= !(err <= 1e-4f); /* counts: float32 rounding of values up to 255.5 */
+        }
+    }
+    fail |= live < 100;
+    fail |= memcmp(&si.rx.cnt, &out.rx.cnt, sizeof si.rx.cnt) != 0;
+    fail |= wnc_app_set_output_units(&out, gain, offset) != WNC_E_ARG; /* a tick has run */
+    fprintf(stderr, "output units: %d live ticks, worst |error| %g counts, %s\n", live,
+            (double)worst, fail ? "MISMATCH" : "gain * SI + offset");
+    return fail;
+}
+
 int main(void) {
     static wnc_app_t app;
     if (check_demux_skip()) return 1;
+    if (check_output_units()) return 1;
     static wnc_tx_t ground;
     const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
                                  WNC_APP_DOWNLINK_ID, GROUND_SYSID, GROUND_COMPID};
