@@ -27,6 +27,7 @@ uint64_t wnc_hil_cycle(const wnc_hil_t *h);
 uint64_t wnc_hil_sleep_cycles(const wnc_hil_t *h);
 int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle);
 int wnc_hil_uart_send(wnc_hil_t *h, char uart, const uint8_t *data, size_t len);
+size_t wnc_hil_uart_pending(const wnc_hil_t *h, char uart);
 size_t wnc_hil_uart_recv(wnc_hil_t *h, char uart, uint8_t *data, uint64_t *cycles, size_t cap);
 int wnc_hil_watch_pin(wnc_hil_t *h, char port, uint8_t bit);
 size_t wnc_hil_pin_events(wnc_hil_t *h, uint64_t *cycles, uint8_t *pin_ids, uint8_t *levels,
@@ -90,6 +91,7 @@ class AvrBoard:
         self._pin = _ffi.new("uint8_t[]", self._CHUNK)
         self._lvl = _ffi.new("uint8_t[]", self._CHUNK)
         self._n_watched = 0
+        self._queued: dict[str, int] = {}  # bytes queued per UART since load
 
     @property
     def cycle(self) -> int:
@@ -134,6 +136,20 @@ class AvrBoard:
         n = self._lib.wnc_hil_uart_send(self._h, uart.encode(), data, len(data))
         if n != len(data):
             raise ValueError(f"UART{uart}: {len(data)} bytes not accepted (code {n})")
+        self._queued[uart] = self._queued.get(uart, 0) + len(data)
+
+    def uart_pending(self, uart: str = "0") -> int:
+        """Bytes queued by :meth:`uart_send` that have not entered the UART's receiver yet."""
+        return int(self._lib.wnc_hil_uart_pending(self._h, uart.encode()))
+
+    def uart_fed(self, uart: str = "0") -> int:
+        """Bytes of :meth:`uart_send` that have entered the UART's receiver since load.
+
+        A caller that noted ``uart_fed() + uart_pending() + len(data)`` when it queued
+        ``data`` knows ``data`` is in once ``uart_fed()`` reaches that value, whatever else
+        was queued on the same UART after it.
+        """
+        return self._queued.get(uart, 0) - self.uart_pending(uart)
 
     def uart_recv(self, uart: str = "0") -> tuple[bytes, NDArray[np.uint64]]:
         """Bytes the firmware transmitted since the last call, and the cycle of each.

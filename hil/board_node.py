@@ -76,6 +76,9 @@ class BoardNode:
         self._pending_act: dict[str, float] = {}
         self._last_tick = 0
         self._t0 = t0_s
+        self._sensors_in_at = 0  # uart_fed() count at which the last sensor vector is in
+        self.sensor_vectors_skipped = 0
+        """Sensor vectors not sent because the previous one was still entering the board."""
 
     @classmethod
     def factory(cls, board: str = "uno", elf: Path | None = None):  # -> Callable
@@ -117,12 +120,25 @@ class BoardNode:
     def sensors_in(self, values: list[float] | tuple[float, ...]) -> None:
         """Sensor values arriving over the bench link now (the plant's measured order).
 
+        The bench link carries one vector at a time, as fast as its UART allows: while the
+        previous vector's bytes are still on their way into the board, newer values are not
+        queued behind them (a co-simulation that samples its plant every 0.1 ms would otherwise
+        fill the link without end and delay every vector more); the next call after the link is
+        free sends the values of its instant.
+
         Parameters
         ----------
         values : sequence of float
-            One value per measured signal, in SI units, sent as bench SENSORS frames on UART0.
+            One value per measured signal, in SI units, sent as bench SENSORS frames.
         """
-        self.board.uart_send(self._bench.sensor_frames(values), self._bench_uart)
+        if self.board.uart_fed(self._bench_uart) < self._sensors_in_at:
+            self.sensor_vectors_skipped += 1
+            return
+        frames = self._bench.sensor_frames(values)
+        self.board.uart_send(frames, self._bench_uart)
+        self._sensors_in_at = self.board.uart_fed(self._bench_uart) + self.board.uart_pending(
+            self._bench_uart
+        )
 
     def advance(self, t_s: float) -> NodeOutput:
         """Run the firmware to ``t_s`` and collect what it sent.

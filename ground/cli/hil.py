@@ -267,7 +267,7 @@ def _report(result: dict[str, Any], scenario: str, as_json: bool) -> None:
 # --- sim ---
 
 # Scenarios whose plant-side node can be a board (they take ``node_factory``).
-_BOARD_SCENARIOS = ("quadrotor-climb", "crane-steps")
+_BOARD_SCENARIOS = ("quadrotor-climb", "crane-steps", "pmsm-speed")
 
 
 _SIM_BOARD = typer.Option("uno", "--board", help="Simulated board: uno or mega2560.")

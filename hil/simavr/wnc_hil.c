@@ -219,6 +219,11 @@ int wnc_hil_uart_send(wnc_hil_t *h, char uart, const uint8_t *data, size_t len) 
     return (int)len;
 }
 
+size_t wnc_hil_uart_pending(const wnc_hil_t *h, char uart) {
+    uart_t *u = uart_of((wnc_hil_t *)h, uart);
+    return u ? u->rx.len : 0;
+}
+
 size_t wnc_hil_uart_recv(wnc_hil_t *h, char uart, uint8_t *data, uint64_t *cycles, size_t cap) {
     uart_t *u = uart_of(h, uart);
     if (!u || !data) return 0;

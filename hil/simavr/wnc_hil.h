@@ -69,6 +69,12 @@ int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle);
 int wnc_hil_uart_send(wnc_hil_t *h, char uart, const uint8_t *data, size_t len);
 
 /**
+ * Bytes queued for UART @p uart that have not entered the MCU's receiver yet (0 for an unknown
+ * UART or a NULL handle).
+ */
+size_t wnc_hil_uart_pending(const wnc_hil_t *h, char uart);
+
+/**
  * Take the bytes UART @p uart has transmitted since the last call, with the cycle of each.
  * @param cycles  may be NULL
  * @return number of bytes copied (<= cap); the rest stay queued.
