@@ -9,8 +9,6 @@ can carry.
 
 from __future__ import annotations
 
-import numpy as np
-
 from ground.protocol.core import Decoder, FrameKind
 from hil.board_node import BoardNode, firmware_elf
 from hil.node_config import load_node_config
