@@ -20,7 +20,15 @@ from hil.node_config import (
     bench_database,
 )
 
-__all__ = ["BENCH_STX", "MAVLINK2_STX", "BenchCodec", "StreamSplitter", "crc8", "frame"]
+__all__ = [
+    "BENCH_STX",
+    "MAVLINK2_STX",
+    "BenchCodec",
+    "StreamSplitter",
+    "crc8",
+    "frame",
+    "unwrap_count",
+]
 
 BENCH_STX = 0xA5
 MAVLINK2_STX = 0xFD
@@ -134,8 +142,10 @@ class BenchCodec:
             out += frame(msg.frame_id, payload)
         return bytes(out)
 
-    def decode(self, can_id: int, data: bytes) -> dict[str, float] | tuple[NodeStatus, int] | None:
-        """Actuator values by name, (status, tick of the values) for STATUS, or None.
+    def decode(
+        self, can_id: int, data: bytes
+    ) -> dict[str, float] | tuple[NodeStatus, int, int] | None:
+        """Actuator values by name, (status, tick, release count byte) for STATUS, or None.
 
         Parameters
         ----------
@@ -146,17 +156,44 @@ class BenchCodec:
 
         Returns
         -------
-        dict of str to float, or (NodeStatus, int), or None
-            Decoded actuator signals of an ACTUATORS frame; the node status and the firmware
-            tick it refers to for the STATUS frame; ``None`` for any other identifier.
+        dict of str to float, or (NodeStatus, int, int), or None
+            Decoded actuator signals of an ACTUATORS frame; for the STATUS frame the node status,
+            the firmware tick it refers to and the low byte of the node's release counter (see
+            :func:`unwrap_count`); ``None`` for any other identifier.
         """
         if can_id == BENCH_STATUS_ID:
             sig = self.db.get_message_by_frame_id(can_id).decode(data)
-            status = NodeStatus(bool(sig["safe"]), bool(sig["flags"]), int(sig["incomplete"]))
-            return status, int(sig["tick"])
+            status = NodeStatus(
+                bool(sig["safe"]), bool(sig["have_complete"]), int(sig["incomplete"])
+            )
+            return status, int(sig["tick"]), int(sig["released"])
         if BENCH_ACTUATOR_BASE_ID <= can_id < BENCH_ACTUATOR_BASE_ID + 0x100:
             return dict(self.db.get_message_by_frame_id(can_id).decode(data))
         return None
+
+
+def unwrap_count(total: int, low_byte: int) -> int:
+    """Extend a counter reported by its low byte, given the last extended value.
+
+    Parameters
+    ----------
+    total : int
+        The extended count so far (0 at start).
+    low_byte : int
+        The newly reported low byte (0 … 255); the counter must have moved by less than 256
+        since ``total`` (a release every cycle, a report every tick: at most one step).
+
+    Returns
+    -------
+    int
+        The extended count, ``>= total``.
+
+    Examples
+    --------
+    >>> unwrap_count(254, 1)
+    257
+    """
+    return total + ((low_byte - total) & 0xFF)
 
 
 @dataclass

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from emulator.node.interface import NodeOutput
 from hil.avr_board import AvrBoard
-from hil.bench_link import BenchCodec, StreamSplitter
+from hil.bench_link import BenchCodec, StreamSplitter, unwrap_count
 from hil.flash import BOARDS
 from hil.node_config import NodeConfig
 
@@ -77,6 +77,7 @@ class BoardNode:
         self._last_tick = 0
         self._t0 = t0_s
         self._sensors_in_at = 0  # uart_fed() count at which the last sensor vector is in
+        self._released = 0  # the board's release counter, unwrapped from its STATUS frames
         self.sensor_vectors_skipped = 0
         """Sensor vectors not sent because the previous one was still entering the board."""
 
@@ -140,6 +141,14 @@ class BoardNode:
             self._bench_uart
         )
 
+    def released(self) -> int:
+        """Command vectors the board's receiver has released, as of its latest STATUS frame.
+
+        The co-simulation polls it with each actuator record to find the tick at which each
+        vector was released (the downlink's end-to-end delay, ``emulator/cosim/delays.py``).
+        """
+        return self._released
+
     def advance(self, t_s: float) -> NodeOutput:
         """Run the firmware to ``t_s`` and collect what it sent.
 
@@ -184,7 +193,8 @@ class BoardNode:
             # The status frame closes each tick's report: the actuator frames before it belong
             # to the same tick, whose instant it carries (board ticks since power-up; the
             # timer starts a few microseconds after reset, see bsp_init).
-            out.status, tick = decoded
+            out.status, tick, released_lsb = decoded
+            self._released = unwrap_count(self._released, released_lsb)
             t_values = self._t0 + self._unwrap(tick) / self.cfg.tick_hz
             if len(self._pending_act) == len(self._cmd_names):
                 out.actuators.append(

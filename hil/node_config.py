@@ -292,8 +292,9 @@ def bench_database(cfg: NodeConfig):  # -> cantools.database.can.Database
     """The bench-link frames as a cantools database (written out as DBC).
 
     Sensor frames ``SENSORS_k`` (host -> board) and actuator frames ``ACTUATORS_k`` (board ->
-    host) carry two IEEE float32 signals each, little-endian; ``STATUS`` reports the safe state
-    and the tick instant of the values.
+    host) carry two IEEE float32 signals each, little-endian; ``STATUS`` reports the low byte of
+    the release counter, the safe state, whether a complete cycle was ever released, the
+    incomplete-cycle count and the tick instant of the values.
 
     Parameters
     ----------
@@ -331,8 +332,9 @@ def bench_database(cfg: NodeConfig):  # -> cantools.database.can.Database
         [c.name for c in cfg.commands], [c.unit for c in cfg.commands], "BOARD",
     )  # fmt: skip
     status = [
-        Signal(name="safe", start=0, length=8),
-        Signal(name="flags", start=8, length=8),
+        Signal(name="released", start=0, length=8),  # low byte of the release counter
+        Signal(name="safe", start=8, length=1),
+        Signal(name="have_complete", start=9, length=1),
         Signal(name="incomplete", start=16, length=16),
         Signal(name="tick", start=32, length=32, unit="tick"),
     ]

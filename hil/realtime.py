@@ -23,7 +23,7 @@ from contextlib import contextmanager
 from typing import Any, Protocol
 
 from emulator.node.interface import NodeOutput
-from hil.bench_link import BenchCodec
+from hil.bench_link import BenchCodec, unwrap_count
 from hil.node_config import NodeConfig
 
 __all__ = [
@@ -233,6 +233,8 @@ class BenchAssembler:
         self._last_stamp = float("-inf")
         self.reports = 0
         self.incomplete_reports = 0
+        self.released = 0
+        """The board's release counter, unwrapped from its STATUS frames."""
 
     @property
     def offset_s(self) -> float | None:
@@ -266,7 +268,8 @@ class BenchAssembler:
         """
         decoded = self.codec.decode(can_id, payload)
         if isinstance(decoded, tuple):
-            status, tick = decoded
+            status, tick, released_lsb = decoded
+            self.released = unwrap_count(self.released, released_lsb)
             out.status = status
             t_tick_s = self._unwrap(tick) / self.cfg.tick_hz
             offset = t_arrival_s - t_tick_s
@@ -422,6 +425,11 @@ class RealtimeBoardNode:
     def time_s(self) -> float:
         """The present instant of the timeline (seconds since the start)."""
         return max(self.clock.now_s(), self._t_s)
+
+    def released(self) -> int:
+        """Command vectors the board has released, as of its latest STATUS frame (see
+        :meth:`hil.board_node.BoardNode.released`)."""
+        return self._asm.released
 
     def radio_in(self, frame: bytes) -> None:
         """Send the bytes of a radio frame to the board now.

@@ -451,8 +451,8 @@ def closed_loop(
     }
     table = [
         *result["table"],
-        # The end-to-end rows need the node's release counter, which a board does not report;
-        # the delays fitted on the signals do not (emulator.cosim.delays.fitted_delay_s).
+        # The end-to-end rows come from the board's release counter (its STATUS frames); the
+        # delays fitted on the signals are an independent check (emulator.cosim.delays).
         *[
             (f"{link} delay fitted on the signals, median [s]", float(np.median(v)), "-")
             for link, v in fitted.items()

@@ -212,9 +212,9 @@ class Cosim:
         perf = time.perf_counter
         t_nodes = t_radio = t_plant = 0.0
 
-        # The release counter is not part of the node interface; the emulated firmware reports it
-        # through released() (or counters(), a dict: slower), polled once per tick; a board
-        # does not (-1).
+        # The release counter is not part of the node interface; the emulated firmware and the
+        # board nodes (from the low byte in their STATUS frames) report it through released()
+        # (or counters(), a dict: slower), polled once per tick; a node with neither: -1.
         node_released = getattr(pn, "released", None)
         if node_released is None and hasattr(pn, "counters"):
 

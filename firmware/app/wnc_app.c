@@ -220,8 +220,10 @@ size_t wnc_app_bench_report(const wnc_app_t *app, uint32_t now, uint8_t *buf, si
     f.id = WNC_APP_BENCH_STATUS_ID;
     f.dlc = 8;
     uint32_t inc = app->rx.cnt.incomplete;
-    f.data[0] = app->safe;
-    f.data[1] = app->have_complete;
+    /* Low byte of the release counter: the host unwraps it (a release every cycle, a report
+     * every tick) and so knows the tick at which each command vector was released. */
+    f.data[0] = (uint8_t)(app->rx.cnt.released & 0xFFu);
+    f.data[1] = (uint8_t)((app->safe ? 1u : 0u) | (app->have_complete ? 2u : 0u));
     f.data[2] = (uint8_t)(inc & 0xFFu);
     f.data[3] = (uint8_t)((inc >> 8) & 0xFFu);
     for (uint8_t i = 0; i < 4u; i++) f.data[4u + i] = (uint8_t)(now >> (8u * i));

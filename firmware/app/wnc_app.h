@@ -135,9 +135,10 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now);
 
 /**
  * Bench frames reporting the actuator values and the status (HIL mode), encoded for a UART.
- * The STATUS frame carries the safe flag, whether a complete cycle was ever received, the
- * incomplete-cycle count (16 bits) and `now`, the tick instant the values were computed at, so
- * that the host stamps them exactly whatever the UART queueing.
+ * The STATUS frame carries the low byte of the receiver's release counter, the safe flag and
+ * whether a complete cycle was ever received (bits 0 and 1 of byte 1), the incomplete-cycle
+ * count (16 bits) and `now`, the tick instant the values were computed at, so that the host
+ * stamps them exactly whatever the UART queueing (layout: the generated DBC).
  * @return bytes written to buf (0 if cap is too small: nothing written).
  */
 size_t wnc_app_bench_report(const wnc_app_t *app, uint32_t now, uint8_t *buf, size_t cap);

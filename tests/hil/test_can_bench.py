@@ -139,9 +139,10 @@ class BusBoard:
             u = self.law(self.sensors)
             act = self.db.encode_message(BENCH_ACTUATOR_BASE_ID, {"V_f_V": u[0], "V_r_V": u[1]})
             tick = round(k * self.sub_s * self.tick_hz) % (1 << 32)
-            st = self.db.encode_message(
-                BENCH_STATUS_ID, {"safe": 0, "flags": 1, "incomplete": 7, "tick": tick}
-            )
+            # A release every 8th tick, reported by the counter's low byte (it wraps at 256).
+            status = {"released": (k // 8) % 256, "safe": 0, "have_complete": 1,
+                      "incomplete": 7, "tick": tick}  # fmt: skip
+            st = self.db.encode_message(BENCH_STATUS_ID, status)
             for cid, data in ((BENCH_ACTUATOR_BASE_ID, act), (BENCH_STATUS_ID, st)):
                 self.bus.send(can.Message(arbitration_id=cid, data=data, is_extended_id=False))
 
@@ -168,6 +169,8 @@ def test_board_loop_round_trip_on_virtual_bus(pty_port) -> None:
     assert acts[-1][1] == expected  # the sensors went out, the board's answer came back
     st = outs[-1].status
     assert st is not None and (st.safe, st.have_complete, st.incomplete) == (False, True, 7)
+    # The release counter's low byte, unwrapped: one release per 8 board ticks of 5 ms.
+    assert abs(node.released() - 0.2 / (8 * CFG.sub_s)) <= 2, node.released()
 
 
 def test_firmware_app_in_the_ideal_loop_over_can() -> None:

@@ -60,3 +60,18 @@ def test_board_uplink_delay_is_constant_like_the_emulation(traces) -> None:
     assert traces["uno"]["delay_uplink_sample_to_release_actual_s"][0] == pytest.approx(
         traces["emulated"]["delay_uplink_sample_to_release_actual_s"][0]
     )
+
+
+def test_board_downlink_delay_is_constant_like_the_emulation(traces) -> None:
+    # The board reports the low byte of its release counter in every STATUS frame, so the
+    # downlink's release instants, hence its end-to-end delay, are measured on the board too.
+    # Same value as the emulation, to the board's tick stamp jitter (the tick work starts a few
+    # timer counts of 4 us after the interrupt): measured 95.024 ms vs 95.000 ms.
+    tick_s = 0.005
+    e2e = {k: traces[k]["delay_downlink_end_to_end_s"] for k in ("emulated", "uno")}
+    for kind, d in e2e.items():
+        assert d.size > 50, kind
+        assert np.ptp(d) < 1e-4, kind
+    assert abs(np.median(e2e["uno"]) - np.median(e2e["emulated"])) < 0.1e-3
+    # 3 (n_c + 1) T_s plus the release on the node's next tick: within one tick of nominal.
+    assert 0.0 <= np.median(e2e["uno"]) - 0.09 <= tick_s + 1e-4
