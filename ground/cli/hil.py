@@ -273,7 +273,7 @@ _BOARD_SCENARIOS = ("quadrotor-climb", "crane-steps", "pmsm-speed")
 _SIM_BOARD = typer.Option("uno", "--board", help="Simulated board: uno or mega2560.")
 _SIM_OUT = typer.Option(None, "--out", help="Output folder (default out/hil-<scenario>).")
 _SIM_SEED = typer.Option(1, "--seed", help="Seed of the radio networks and disturbances.")
-_SIM_DUR = typer.Option(None, "--duration", help="Simulated time after release [s].")
+_SIM_DUR = typer.Option(None, "--duration", help="Simulated time after release, in s.")
 _SIM_JSON = typer.Option(False, "--json", help="Print the metrics as one JSON object.")
 
 

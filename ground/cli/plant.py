@@ -242,7 +242,7 @@ def accuracy(
         ),
     ] = None,
     tau_max_s: Annotated[
-        float | None, typer.Option("--tau-max", help="Horizon of the norm (3.6) [s].")
+        float | None, typer.Option("--tau-max", help="Horizon of the norm (3.6), in s.")
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:

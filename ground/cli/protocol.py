@@ -34,7 +34,7 @@ def _core():  # type: ignore[no-untyped-def]
 @app.command()
 def delay(
     n_signals: Annotated[int, typer.Option("--n-signals", help="Signals n_s per cycle.")],
-    ts: Annotated[float, typer.Option("--ts", help="Slot length T_s [s].")],
+    ts: Annotated[float, typer.Option("--ts", help="Slot length T_s, in s.")],
     rp: Annotated[int, typer.Option("--rp", help="Copies per slot r_p (>= 2).")] = 2,
     mode: Annotated[
         _ModeName, typer.Option("--mode", help="Reconstruction at the receiver.")

@@ -16,9 +16,9 @@ app = typer.Typer(
 
 _OUT = typer.Option(None, "--out", help="Output folder (default out/<scenario>).")
 _SEED = typer.Option(1, "--seed", help="Seed of the radio networks and disturbances.")
-_DUR = typer.Option(None, "--duration", help="Simulated time after release [s] (default: thesis).")
+_DUR = typer.Option(None, "--duration", help="Simulated time after release, in s (default: thesis).")
 _JSON = typer.Option(False, "--json", help="Print the metrics as one JSON object.")
-_DIST = typer.Option(None, "--distance", help="Plant-ground distance [m] (default 20).")
+_DIST = typer.Option(None, "--distance", help="Plant-ground distance, in m (default 20).")
 _RADIO = typer.Option(
     None,
     "--radio",
@@ -161,44 +161,34 @@ def crane_steps(
     )
 
 
-@app.command("quadrotor-contours")
-def quadrotor_contours(
-    out: Path = _OUT,
-    seed: int = _SEED,
-    duration: float = _DUR,
-    as_json: bool = _JSON,
-    no_scheme: bool = _NOSCHEME,
-) -> None:
-    """eps1, eps2 contour maps over small beta and alpha grids (thesis §5.4, Figs 5.9-5.12)."""
-    run_scenario(
-        "quadrotor-contours", out, as_json, seed=seed, duration_s=duration, scheme=not no_scheme
-    )
+def _plain_scenario(name: str, doc: str) -> None:
+    """Register ``wnc sim <name>``: a scenario with only the common options."""
+
+    def command(
+        out: Path = _OUT,
+        seed: int = _SEED,
+        duration: float = _DUR,
+        as_json: bool = _JSON,
+        no_scheme: bool = _NOSCHEME,
+    ) -> None:
+        run_scenario(name, out, as_json, seed=seed, duration_s=duration, scheme=not no_scheme)
+
+    command.__doc__ = doc
+    command.__name__ = name.replace("-", "_")
+    app.command(name)(command)
 
 
-@app.command("robot-meander")
-def robot_meander(
-    out: Path = _OUT,
-    seed: int = _SEED,
-    duration: float = _DUR,
-    as_json: bool = _JSON,
-    no_scheme: bool = _NOSCHEME,
-) -> None:
-    """Planar robot drawing a meander under random forces (thesis §4.4, Figs 4.2-4.4)."""
-    run_scenario(
-        "robot-meander", out, as_json, seed=seed, duration_s=duration, scheme=not no_scheme
-    )
-
-
-@app.command("robot-spiral")
-def robot_spiral(
-    out: Path = _OUT,
-    seed: int = _SEED,
-    duration: float = _DUR,
-    as_json: bool = _JSON,
-    no_scheme: bool = _NOSCHEME,
-) -> None:
-    """Planar robot drawing an Archimedean spiral (thesis §4.4, Figs 4.5-4.7)."""
-    run_scenario("robot-spiral", out, as_json, seed=seed, duration_s=duration, scheme=not no_scheme)
+_plain_scenario(
+    "quadrotor-contours",
+    "eps1, eps2 contour maps over small beta and alpha grids (thesis §5.4, Figs 5.9-5.12).",
+)
+_plain_scenario(
+    "robot-meander",
+    "Planar robot drawing a meander under random forces (thesis §4.4, Figs 4.2-4.4).",
+)
+_plain_scenario(
+    "robot-spiral", "Planar robot drawing an Archimedean spiral (thesis §4.4, Figs 4.5-4.7)."
+)
 
 
 @app.command("pmsm-speed")
@@ -209,7 +199,7 @@ def pmsm_speed(
     as_json: bool = _JSON,
     no_scheme: bool = _NOSCHEME,
     psi_r: float = typer.Option(
-        None, "--psi-r", help="Magnet flux [N m/A] (default 0.031 suspected; 0.9 printed)."
+        None, "--psi-r", help="Magnet flux, in N m/A (default 0.031 suspected; 0.9 printed)."
     ),
     distance: float = _DIST,
     radio: list[str] = _RADIO,
