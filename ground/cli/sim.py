@@ -16,7 +16,7 @@ app = typer.Typer(
 
 _OUT = typer.Option(None, "--out", help="Output folder (default out/<scenario>).")
 _SEED = typer.Option(1, "--seed", help="Seed of the radio networks and disturbances.")
-_DUR = typer.Option(None, "--duration", help="Simulated time after release, in s (default: thesis).")
+_DUR = typer.Option(None, "--duration", help="Simulated time after release, in s (default thesis).")
 _JSON = typer.Option(False, "--json", help="Print the metrics as one JSON object.")
 _DIST = typer.Option(None, "--distance", help="Plant-ground distance, in m (default 20).")
 _RADIO = typer.Option(
