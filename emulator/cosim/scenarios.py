@@ -336,12 +336,11 @@ def quadrotor_climb(
     res = run.result
     x_lin = ref.x + loop.op.x
     eps = {}
-    for k, (name, i) in enumerate((("eps1_vx", 1), ("eps2_vz", 2))):
+    for name, i in (("eps1_vx", 1), ("eps2_vz", 2)):
         eps[f"{name}_printed_pct"] = percent_error_printed(
             res.t, res.x[:, i], x_lin[:, i], ref.x[:, i]
         )
         eps[f"{name}_l2_pct"] = percent_error_l2(res.t, res.x[:, i], x_lin[:, i], ref.x[:, i])
-        del k
     delays, delay_arrays = _delay_block(run)
     metrics = {
         "scenario": "quadrotor-climb",
