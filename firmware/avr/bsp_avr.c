@@ -255,6 +255,11 @@ uint8_t bsp_take_tick(void) {
 
 uint8_t bsp_streams_shared(void) { return N_UART == 1u; }
 
+/* The copies below write and read the ring without `volatile`: a compiler barrier keeps them
+ * before the volatile store of the index that publishes them (GCC may move non-volatile
+ * accesses across a volatile one; the AVR itself does not reorder memory accesses). */
+#define COMPILER_BARRIER() __asm__ __volatile__("" ::: "memory")
+
 /* Copy n bytes out of / into a ring from index `at`, in at most two runs (the wrap). The ring's
  * bytes in that range belong to the caller's side until it publishes the new index (SPSC), so
  * dropping `volatile` for the copy is safe; the index reads and writes stay volatile. */
@@ -279,6 +284,7 @@ size_t bsp_read(uint8_t stream, uint8_t *buf, size_t cap) {
     uint8_t n = (uint8_t)((uint8_t)(r->head - t) & (RING - 1u)); /* later bytes: next call */
     if (n > cap) n = (uint8_t)cap;
     ring_copy_out(r, t, buf, n);
+    COMPILER_BARRIER(); /* the copy is done before the slots are handed back */
     r->tail = (uint8_t)((uint8_t)(t + n) & (RING - 1u));
     return n;
 }
@@ -293,6 +299,7 @@ size_t bsp_write(uint8_t stream, const uint8_t *buf, size_t n) {
     uint8_t k = room;
     if (n < (size_t)room) k = (uint8_t)n;
     ring_copy_in(r, h, buf, k);
+    COMPILER_BARRIER(); /* the bytes are in the ring before the handler may send them */
     r->head = (uint8_t)((uint8_t)(h + k) & (RING - 1u));
     if (k < n) tx_overflow += (uint32_t)(n - k);
     if (k > 0u) uart_kick(u);
