@@ -25,6 +25,7 @@ void wnc_hil_close(wnc_hil_t *h);
 uint32_t wnc_hil_freq_hz(const wnc_hil_t *h);
 uint64_t wnc_hil_cycle(const wnc_hil_t *h);
 uint64_t wnc_hil_sleep_cycles(const wnc_hil_t *h);
+uint64_t wnc_hil_irq_entries(const wnc_hil_t *h, uint64_t *from_sleep);
 int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle);
 int wnc_hil_uart_send(wnc_hil_t *h, char uart, const uint8_t *data, size_t len);
 size_t wnc_hil_uart_pending(const wnc_hil_t *h, char uart);
@@ -91,7 +92,6 @@ class AvrBoard:
         self._pin = _ffi.new("uint8_t[]", self._CHUNK)
         self._lvl = _ffi.new("uint8_t[]", self._CHUNK)
         self._n_watched = 0
-        self._queued: dict[str, int] = {}  # bytes queued per UART since load
 
     @property
     def cycle(self) -> int:
@@ -107,6 +107,16 @@ class AvrBoard:
     def sleep_cycles(self) -> int:
         """Cycles spent asleep since load (the rest of :attr:`cycle` is CPU work, ISRs included)."""
         return int(self._lib.wnc_hil_sleep_cycles(self._h))
+
+    @property
+    def irq_entries(self) -> tuple[int, int]:
+        """Interrupt entries since load, and how many of them woke the MCU from sleep.
+
+        simavr charges no cycles for an entry; the part spends at least 4, 4 more from sleep.
+        """
+        from_sleep = _ffi.new("uint64_t *")
+        n = self._lib.wnc_hil_irq_entries(self._h, from_sleep)
+        return int(n), int(from_sleep[0])
 
     def run_until_cycle(self, cycle: int) -> None:
         """Run until the cycle counter reaches ``cycle``; :class:`BoardCrashError` on a crash."""
@@ -136,20 +146,11 @@ class AvrBoard:
         n = self._lib.wnc_hil_uart_send(self._h, uart.encode(), data, len(data))
         if n != len(data):
             raise ValueError(f"UART{uart}: {len(data)} bytes not accepted (code {n})")
-        self._queued[uart] = self._queued.get(uart, 0) + len(data)
 
     def uart_pending(self, uart: str = "0") -> int:
-        """Bytes queued by :meth:`uart_send` that have not entered the UART's receiver yet."""
+        """Bytes queued by :meth:`uart_send` not yet handed to simavr's UART model (which buffers
+        up to 64 more and delivers them to the firmware one per byte time)."""
         return int(self._lib.wnc_hil_uart_pending(self._h, uart.encode()))
-
-    def uart_fed(self, uart: str = "0") -> int:
-        """Bytes of :meth:`uart_send` that have entered the UART's receiver since load.
-
-        A caller that noted ``uart_fed() + uart_pending() + len(data)`` when it queued
-        ``data`` knows ``data`` is in once ``uart_fed()`` reaches that value, whatever else
-        was queued on the same UART after it.
-        """
-        return self._queued.get(uart, 0) - self.uart_pending(uart)
 
     def uart_recv(self, uart: str = "0") -> tuple[bytes, NDArray[np.uint64]]:
         """Bytes the firmware transmitted since the last call, and the cycle of each.

@@ -19,7 +19,21 @@ from emulator.node.interface import NodeOutput
 from hil.board_node import BoardNode, firmware_elf
 from hil.node_config import NodeConfig, load_node_config
 
-__all__ = ["BenchRun", "WarmupMark", "bench_command", "run_bench"]
+__all__ = [
+    "IRQ_RESPONSE_CYCLES",
+    "IRQ_WAKEUP_CYCLES",
+    "BenchRun",
+    "WarmupMark",
+    "bench_command",
+    "run_bench",
+]
+
+#: Interrupt response of the AVR core (push PC, jump to the vector table), in cycles; the
+#: datasheets' minimum (section "Interrupt Response Time" of the ATmega328P and ATmega2560
+#: datasheets).
+IRQ_RESPONSE_CYCLES = 4
+#: Extra response when the interrupt wakes the MCU from sleep, in cycles (same section).
+IRQ_WAKEUP_CYCLES = 4
 
 
 def bench_command(cfg: NodeConfig) -> Callable[[float], list[float]]:
@@ -67,6 +81,8 @@ class WarmupMark:
         """Board cycle at the end of the warm-up (``None`` before)."""
         self.sleep_cycles: int | None = None
         """Board cycles asleep at the end of the warm-up (``None`` before)."""
+        self.irq_entries: tuple[int, int] | None = None
+        """Interrupt entries (all, from sleep) at the end of the warm-up (``None`` before)."""
 
     def __getattr__(self, name: str) -> object:
         return getattr(self._node, name)
@@ -79,7 +95,13 @@ class WarmupMark:
             if self._profile:
                 board.profile_start()
             self.cycle, self.sleep_cycles = board.cycle, board.sleep_cycles
-            return out if t_s == self._t0_s else self._node.advance(t_s)
+            self.irq_entries = board.irq_entries
+            if t_s > self._t0_s:  # the rest of the step, after the mark: one output for both
+                rest = self._node.advance(t_s)
+                out.radio += rest.radio
+                out.actuators += rest.actuators
+                out.status = rest.status if rest.status is not None else out.status
+            return out
         return self._node.advance(t_s)
 
 
@@ -97,6 +119,8 @@ class BenchRun:
         The node (its board holds the pin edges and the profile).
     start_cycle, start_sleep_cycles : int
         Board cycle and cycles asleep at the end of the warm-up.
+    start_irq_entries : tuple of int
+        Interrupt entries (all, from sleep) at the end of the warm-up.
     """
 
     cfg: NodeConfig
@@ -104,6 +128,7 @@ class BenchRun:
     node: BoardNode
     start_cycle: int
     start_sleep_cycles: int
+    start_irq_entries: tuple[int, int]
 
     @property
     def span_cycles(self) -> int:
@@ -111,10 +136,26 @@ class BenchRun:
         return self.node.board.cycle - self.start_cycle
 
     @property
+    def irq_entries(self) -> tuple[int, int]:
+        """Interrupt entries after the warm-up: all of them, and those that woke the MCU."""
+        n, w = self.node.board.irq_entries
+        return n - self.start_irq_entries[0], w - self.start_irq_entries[1]
+
+    @property
+    def irq_response_cycles(self) -> int:
+        """Cycles the part spends entering interrupts after the warm-up, which simavr does not
+        charge: 4 per entry and 4 more per wake-up from sleep (ATmega328P/2560 datasheets,
+        "Interrupt Response Time"; idle sleep has no start-up time)."""
+        n, w = self.irq_entries
+        return IRQ_RESPONSE_CYCLES * n + IRQ_WAKEUP_CYCLES * w
+
+    @property
     def cpu_load_pct(self) -> float:
-        """Cycles awake over all cycles after the warm-up, in percent (interrupts included)."""
+        """Cycles awake over all cycles after the warm-up, in percent: interrupt handlers
+        included, and the interrupt response the simulator leaves out
+        (:attr:`irq_response_cycles`, taken from the sleep)."""
         asleep = self.node.board.sleep_cycles - self.start_sleep_cycles
-        return 100.0 * (1.0 - asleep / self.span_cycles)
+        return 100.0 * (self.span_cycles - asleep + self.irq_response_cycles) / self.span_cycles
 
 
 def run_bench(board: str, plant: str, seconds: float, hil: bool, warmup_s: float,
@@ -162,4 +203,5 @@ def run_bench(board: str, plant: str, seconds: float, hil: bool, warmup_s: float
     # A real image reads its ADCs; only the board-in-the-loop image gets sensor frames.
     run_loop(mark, cfg, seconds, bench_command(cfg), sensors=hil)
     assert mark.cycle is not None and mark.sleep_cycles is not None  # seconds > warmup_s
-    return BenchRun(cfg, elf, node, mark.cycle, mark.sleep_cycles)
+    assert mark.irq_entries is not None
+    return BenchRun(cfg, elf, node, mark.cycle, mark.sleep_cycles, mark.irq_entries)

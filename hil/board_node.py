@@ -19,6 +19,7 @@ from hil.node_config import NodeConfig
 __all__ = ["BoardNode", "firmware_elf"]
 
 _ROOT = Path(__file__).resolve().parents[1]
+_SIMAVR_BITS_PER_BYTE = 11
 
 
 def firmware_elf(board: str, plant: str, hil: bool = True) -> Path:
@@ -76,7 +77,13 @@ class BoardNode:
         self._pending_act: dict[str, float] = {}
         self._last_tick = 0
         self._t0 = t0_s
-        self._sensors_in_at = 0  # uart_fed() count at which the last sensor vector is in
+        # simavr 1.6's UART model takes 11 bit times per 8N1 byte (tests/hil/test_lockstep_board).
+        self._byte_s = {
+            self._radio_uart: _SIMAVR_BITS_PER_BYTE / cfg.radio_baud,
+            self._bench_uart: _SIMAVR_BITS_PER_BYTE / cfg.bench_baud,
+        }
+        self._line_free_s: dict[str, float] = {}
+        self._sensors_in_s = 0.0  # instant the last sensor vector has entered the board
         self._released = 0  # the board's release counter, unwrapped from its STATUS frames
         self.sensor_vectors_skipped = 0
         """Sensor vectors not sent because the previous one was still entering the board."""
@@ -108,6 +115,18 @@ class BoardNode:
         """The board's current instant on the timeline."""
         return self._t0 + self.board.time_s
 
+    def _queue(self, uart: str, data: bytes) -> float:
+        """Queue ``data`` on ``uart``; return the instant its last byte will have entered it.
+
+        The harness feeds a UART one byte per byte time behind what was queued before, so the
+        line of each UART is busy until ``_line_free_s[uart]``.
+        """
+        start = max(self.time_s, self._line_free_s.get(uart, 0.0))
+        end = start + len(data) * self._byte_s[uart]
+        self._line_free_s[uart] = end
+        self.board.uart_send(data, uart)
+        return end
+
     def radio_in(self, frame: bytes) -> None:
         """Bytes arriving from the radio module now (they enter the UART at its baud rate).
 
@@ -116,30 +135,27 @@ class BoardNode:
         frame : bytes
             Received bytes, queued on the radio UART (UART0 on the Uno, UART1 on the Mega).
         """
-        self.board.uart_send(frame, self._radio_uart)
+        self._queue(self._radio_uart, frame)
 
     def sensors_in(self, values: list[float] | tuple[float, ...]) -> None:
         """Sensor values arriving over the bench link now (the plant's measured order).
 
-        The bench link carries one vector at a time, as fast as its UART allows: while the
-        previous vector's bytes are still on their way into the board, newer values are not
-        queued behind them (a co-simulation that samples its plant every 0.1 ms would otherwise
-        fill the link without end and delay every vector more); the next call after the link is
-        free sends the values of its instant.
+        The bench link carries one vector at a time, as fast as its UART allows: until the
+        previous vector's last byte has entered the board (its UART time after the bytes queued
+        before it, radio bytes too on the Uno's shared UART), newer values are not queued behind
+        it (a co-simulation that samples its plant every 0.1 ms would otherwise fill the link
+        without end and delay every vector more); the next call after that sends the values of
+        its instant.
 
         Parameters
         ----------
         values : sequence of float
             One value per measured signal, in SI units, sent as bench SENSORS frames.
         """
-        if self.board.uart_fed(self._bench_uart) < self._sensors_in_at:
+        if self.time_s < self._sensors_in_s:
             self.sensor_vectors_skipped += 1
             return
-        frames = self._bench.sensor_frames(values)
-        self.board.uart_send(frames, self._bench_uart)
-        self._sensors_in_at = self.board.uart_fed(self._bench_uart) + self.board.uart_pending(
-            self._bench_uart
-        )
+        self._sensors_in_s = self._queue(self._bench_uart, self._bench.sensor_frames(values))
 
     def released(self) -> int:
         """Command vectors the board's receiver has released, as of its latest STATUS frame.

@@ -3,12 +3,14 @@
 The image runs in the benchmark loop of :mod:`hil.bench_run` (as for :mod:`hil.tick_cost`);
 after the warm-up, every simulated step charges its work cycles to the flash address it started
 at, and the addresses are grouped by the ELF's function symbols (``avr-nm``). Cycles asleep are
-left out, so the shares are of the awake cycles, interrupt handlers included. With link-time
-optimisation most static functions are inlined into their callers, so a row is a function *as
-linked* (``main`` holds the inlined tick work); the soft-float and libc helpers keep their own
-rows.
+left out, so the shares are of the awake cycles, interrupt handlers included, plus one row for
+the interrupt response the simulator does not charge (4 cycles per entry, 4 more from sleep).
+With link-time optimisation most static functions are inlined into their callers, so a row is
+a function *as linked* (``main`` holds the inlined tick work); the soft-float and libc helpers
+keep their own rows.
 
-``python -m hil.profile [--board uno] [--plant bench6x3] [--real] [--seconds 3] [--top 25]"""
+``python -m hil.profile [--board uno] [--plant bench6x3] [--real] [--seconds 3] [--top 25]``
+"""
 
 from __future__ import annotations
 
@@ -22,7 +24,11 @@ import numpy as np
 
 from hil.bench_run import run_bench
 
-__all__ = ["Profile", "ProfileRow", "function_symbols", "measure_profile"]
+#: Row of the interrupt response cycles (not simulated; see
+#: :attr:`hil.bench_run.BenchRun.irq_response_cycles`).
+IRQ_RESPONSE_ROW = "(interrupt response)"
+
+__all__ = ["IRQ_RESPONSE_ROW", "Profile", "ProfileRow", "function_symbols", "measure_profile"]
 
 
 @dataclass(frozen=True)
@@ -152,6 +158,12 @@ def measure_profile(board: str = "uno", plant: str = "bench6x3", seconds: float 
     rest = int(hist[~covered].sum())
     if rest:
         rows["?"] = rest
+    # The interrupt response (push PC, jump to the vector; longer from sleep) takes cycles on
+    # the part that simavr does not charge to any address: its own row, from the datasheet.
+    response = run.irq_response_cycles
+    if response:
+        rows[IRQ_RESPONSE_ROW] = response
+        awake += response
     ordered = sorted(rows.items(), key=lambda kv: -kv[1])
     return Profile(
         image=elf.stem,

@@ -5,7 +5,9 @@ T_s / r_p both ways, sinusoidal commands inside their ranges) on the simulated b
 measures of the time the CPU works:
 
 - the CPU load: cycles not spent asleep over all cycles after the warm-up, counted by the
-  harness at every simulated step; interrupt handlers are work, wherever they run;
+  harness at every simulated step; interrupt handlers are work, wherever they run, and so is
+  the interrupt response (4 cycles per entry, 4 more from sleep), which simavr does not charge
+  and :mod:`hil.bench_run` adds from the count of entries;
 - the main-loop load: the duty of the firmware's awake pin, high except while ``bsp_idle``
   sleeps (``firmware/avr/bsp_avr.c``); interrupt handlers that wake the CPU only to let it
   sleep again (a UART byte inside a frame) are not in it.
@@ -116,7 +118,7 @@ def measure(board: str = "uno", plant: str = "bench6x3", seconds: float = 3.0,
     edges = [e for e in run.node.board.pin_edges() if e.cycle >= run.start_cycle]
     tick = _high_durations([(e.cycle, e.level) for e in edges if e.pin == 0])
     awake = _high_durations([(e.cycle, e.level) for e in edges if e.pin == 1])
-    span = max(e.cycle for e in edges) - min(e.cycle for e in edges)
+    span = run.span_cycles  # the same span as the CPU load
     period = round(run.cfg.sub_s * run.node.board.freq_hz)
     return TickCost(
         image=run.elf.stem,

@@ -9,6 +9,11 @@
  * interpolation uses the last three samples, which must all be fresh. */
 #define WNC_APP_FRESH_TO_RECOVER 3u
 
+/* Width, in command ranges beyond [min, max], of the band released samples are clipped to
+ * before the reconstruction (wnc_app_downlink()): wide enough never to change a sample a
+ * controller could mean, narrow enough that the interpolation of such samples stays finite. */
+#define WNC_APP_SAMPLE_BAND 1000.0f
+
 static const float adc_scale[WNC_APP_N_MEASURED] = WNC_APP_ADC_SCALE;
 static const float adc_offset[WNC_APP_N_MEASURED] = WNC_APP_ADC_OFFSET;
 static const float cmd_min[WNC_APP_N_COMMANDS] = WNC_APP_CMD_MIN;
@@ -35,7 +40,12 @@ int wnc_app_init(wnc_app_t *app, uint32_t now) {
     if (rc != WNC_OK) return rc;
     wnc_bench_dec_init(&app->bench);
     app->safe = 1u;
-    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) app->out_gain[i] = 1.0f;
+    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+        const float band = WNC_APP_SAMPLE_BAND * (cmd_max[i] - cmd_min[i]);
+        app->out_gain[i] = 1.0f;
+        app->sample_lo[i] = cmd_min[i] - band;
+        app->sample_hi[i] = cmd_max[i] + band;
+    }
     memcpy(app->out_min, cmd_min, sizeof app->out_min);
     memcpy(app->out_max, cmd_max, sizeof app->out_max);
     memcpy(app->out_safe, cmd_safe, sizeof app->out_safe);
@@ -173,7 +183,14 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now) {
         if (out.flags & WNC_RX_FLAG_COMPLETE) {
             float v[WNC_APP_N_COMMANDS];
             for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
-                v[i] = app->out_gain[i] * out.value[i] + app->out_offset[i];
+                /* Samples far outside the range (a ground sending 1e37) are brought into a wide
+                 * band first, so that neither the conversion to output units nor the
+                 * interpolation overflows to inf (inf - inf would then be NaN, saturated to
+                 * min instead of max). Inside the band nothing changes (NaN stays NaN). */
+                float x = out.value[i];
+                if (x > app->sample_hi[i]) x = app->sample_hi[i];
+                if (x < app->sample_lo[i]) x = app->sample_lo[i];
+                v[i] = app->out_gain[i] * x + app->out_offset[i];
             }
             (void)wnc_recon_push(&app->recon, out.t_release, v);
             app->t_last_complete = out.t_release;

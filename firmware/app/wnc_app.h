@@ -65,6 +65,9 @@ typedef struct wnc_app {
     float out_min[WNC_APP_N_COMMANDS];    /**< saturation limits and safe values, output units */
     float out_max[WNC_APP_N_COMMANDS];
     float out_safe[WNC_APP_N_COMMANDS];
+    /* Released samples are clipped to [sample_lo, sample_hi] (SI, set at init; wnc_app.c). */
+    float sample_lo[WNC_APP_N_COMMANDS];
+    float sample_hi[WNC_APP_N_COMMANDS];
 } wnc_app_t;
 
 /**

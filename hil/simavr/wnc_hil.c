@@ -14,10 +14,8 @@
 
 enum { N_UARTS = 4, QCAP = 1u << 16, MAX_PINS = 8, EVCAP = 1u << 16 };
 
-/* AVR instruction set manual: SLEEP is 0x9588; an interrupt's entry (push PC, jump to the
- * vector) takes at least 4 cycles (ATmega328P/2560 datasheets, "Interrupt Response Time"). */
+/* AVR instruction set manual: SLEEP is 0x9588. */
 #define AVR_SLEEP_OPCODE 0x9588u
-#define AVR_IRQ_ENTRY_CYCLES 4u
 
 typedef struct {
     uint8_t bytes[QCAP];
@@ -50,6 +48,8 @@ struct wnc_hil {
     size_t ev_head, ev_len;
     int crashed;
     uint64_t sleep_cycles; /* cycles spent asleep since load */
+    uint64_t irq_entries, irq_wakeups; /* interrupt entries since load; of them, from sleep */
+    avr_flashaddr_t vectors_end;       /* byte address after the last interrupt vector */
     uint64_t *prof; /* cycles spent at each flash word address, or NULL: profiling off */
     size_t prof_words;
 };
@@ -130,6 +130,13 @@ wnc_hil_t *wnc_hil_open(const char *elf_path, const char *mcu, uint32_t freq_hz)
     if (!fw.avcc) fw.avcc = 5000;
     if (!fw.aref) fw.aref = 5000;
     avr_load_firmware(avr, &fw);
+    /* The vector table ends after the highest vector the MCU model registered. */
+    for (int v = 0; v < avr->interrupts.vector_count; v++) {
+        const avr_int_vector_t *iv = avr->interrupts.vector[v];
+        if (!iv) continue;
+        avr_flashaddr_t end = (avr_flashaddr_t)(iv->vector + 1u) * avr->vector_size;
+        if (end > h->vectors_end) h->vectors_end = end;
+    }
     for (int i = 0; i < N_UARTS; i++) {
         uart_t *u = &h->uart[i];
         u->h = h;
@@ -164,6 +171,11 @@ uint64_t wnc_hil_cycle(const wnc_hil_t *h) { return h ? h->avr->cycle : 0; }
 
 uint64_t wnc_hil_sleep_cycles(const wnc_hil_t *h) { return h ? h->sleep_cycles : 0; }
 
+uint64_t wnc_hil_irq_entries(const wnc_hil_t *h, uint64_t *from_sleep) {
+    if (from_sleep) *from_sleep = h ? h->irq_wakeups : 0;
+    return h ? h->irq_entries : 0;
+}
+
 static void feed(uart_t *u) {
     while (u->present && u->rx.len > 0 && u->accepts) {
         uint8_t b = u->rx.bytes[u->rx.head];
@@ -177,11 +189,12 @@ int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle) {
     if (!h) return WNC_HIL_ERR_ARG;
     while (!h->crashed && h->avr->cycle < cycle) {
         for (int i = 0; i < N_UARTS; i++) feed(&h->uart[i]);
-        /* Each step's cycles are work or sleep. simavr 1.6 runs a SLEEP instruction, the sleep
-         * until the next timer event and the wake-up interrupt's entry in one step, so a step at
-         * a SLEEP opcode is work for the instruction (1 cycle) and, if it ends awake, the
-         * interrupt entry (AVR_IRQ_ENTRY_CYCLES), sleep for the rest; a step that starts asleep
-         * is sleep. The profile charges work to the word address the step started at. */
+        /* Each step's cycles are work or sleep. simavr 1.6 adds the sleep until the next timer
+         * event to the step that executes SLEEP, so a step at a SLEEP opcode is 1 cycle of work
+         * (the instruction) and sleep for the rest; a step that starts asleep is sleep. simavr
+         * charges no cycles for an interrupt's entry: entries are counted instead (a step that
+         * ends at a vector it did not start in), and the caller adds the datasheet's response
+         * time (wnc_hil_irq_entries()). The profile charges work to the step's start address. */
         avr_flashaddr_t pc = h->avr->pc;
         uint64_t c0 = h->avr->cycle;
         int asleep = h->avr->state == cpu_Sleeping;
@@ -192,10 +205,14 @@ int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle) {
         if (asleep) {
             slept = dc;
         } else if (at_sleep) {
-            uint64_t work = 1u + (h->avr->state == cpu_Running ? AVR_IRQ_ENTRY_CYCLES : 0u);
-            slept = dc > work ? dc - work : 0u;
+            slept = dc > 1u ? dc - 1u : 0u;
         }
         h->sleep_cycles += slept;
+        avr_flashaddr_t pc_after = h->avr->pc;
+        if (pc_after != 0u && pc_after < h->vectors_end && !(pc < h->vectors_end)) {
+            h->irq_entries++;
+            if (asleep || at_sleep) h->irq_wakeups++;
+        }
         if (h->prof) {
             if (pc / 2u < h->prof_words) h->prof[pc / 2u] += dc - slept;
             h->prof[h->prof_words] += slept;

@@ -55,6 +55,15 @@ uint64_t wnc_hil_cycle(const wnc_hil_t *h);
 uint64_t wnc_hil_sleep_cycles(const wnc_hil_t *h);
 
 /**
+ * Interrupt entries since load (steps that end at an interrupt vector they did not start in,
+ * the reset vector excepted); @p from_sleep (may be NULL) receives how many of them woke the
+ * MCU from sleep. simavr 1.6 charges no cycles for the entry itself: on the part it takes at
+ * least 4 cycles, 4 more from sleep (datasheets, "Interrupt Response Time"), which a caller
+ * computing a CPU load adds (hil/bench_run.py). 0 for a NULL handle.
+ */
+uint64_t wnc_hil_irq_entries(const wnc_hil_t *h, uint64_t *from_sleep);
+
+/**
  * Run the firmware until the cycle counter reaches @p cycle (or just past it: one instruction).
  * Queued UART input is fed as the UART accepts it (XON/XOFF of simavr's UART model).
  * @return WNC_HIL_OK, or WNC_HIL_ERR_CRASHED once the firmware crashed or stopped.

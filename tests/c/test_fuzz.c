@@ -130,6 +130,14 @@ static void fuzz_chunked_equals_bytewise(void)
     uint32_t trial;
     uint32_t frames = 0u;
     uint32_t trials = 60u * WT_SCALE;
+#if WNC_WITH_SIGNING
+    /* Signed frames too: both decoders verify them, each with its own timestamp state. */
+    static const uint8_t key[32] = {9, 8, 7, 6, 5, 4, 3, 2, 1};
+    wnc_signing_t stx = {key, 5000u, 1u};
+    wnc_signing_t s_one = {key, 0u, 0u};
+    wnc_signing_t s_many = {key, 0u, 0u};
+    uint32_t signed_ok = 0u; /* trials in which a signed frame was accepted */
+#endif
     for (trial = 0u; trial < trials; ++trial) {
         int mismatch = 0;
         n = 0u;
@@ -137,7 +145,15 @@ static void fuzz_chunked_equals_bytewise(void)
             uint32_t what = wt_below(8u);
             if (what < 5u) { /* a valid frame, sometimes mutated or with a foreign id */
                 random_frame(&f);
-                CHECK(wnc_encode(&f, &stream[n], WNC_FRAME_MAX_LEN, &len) == WNC_OK);
+#if WNC_WITH_SIGNING
+                if (what == 2u) {
+                    CHECK(wnc_encode_signed(&f, &stx, &stream[n], WNC_FRAME_MAX_LEN, &len) ==
+                          WNC_OK);
+                } else
+#endif
+                {
+                    CHECK(wnc_encode(&f, &stream[n], WNC_FRAME_MAX_LEN, &len) == WNC_OK);
+                }
                 if (what == 3u) {
                     stream[n + wt_below((uint32_t)len)] ^= (uint8_t)(1u + wt_below(255u));
                 } else if (what == 4u) {
@@ -154,6 +170,12 @@ static void fuzz_chunked_equals_bytewise(void)
         }
         wnc_dec_init(&one);
         wnc_dec_init(&many);
+#if WNC_WITH_SIGNING
+        s_one.timestamp = 0u;
+        s_many.timestamp = 0u;
+        wnc_dec_set_signing(&one, &s_one);
+        wnc_dec_set_signing(&many, &s_many);
+#endif
         i = 0u;
         while (i < n) {
             size_t chunk = (size_t)(1u + wt_below(64u));
@@ -180,9 +202,18 @@ static void fuzz_chunked_equals_bytewise(void)
         }
         CHECK(!mismatch);
         CHECK(memcmp(&one.cnt, &many.cnt, sizeof one.cnt) == 0);
+#if WNC_WITH_SIGNING
+        CHECK(s_one.timestamp == s_many.timestamp);
+        signed_ok += (s_one.timestamp > 0u) ? 1u : 0u;
+#endif
         CHECK(one.state == many.state && one.idx == many.idx);
     }
     CHECK(frames > 0u);
+#if WNC_WITH_SIGNING
+    /* Not every trial: a stray STX just before a frame makes the decoder read a foreign header
+     * and skip its declared length, which can swallow the rest of a short stream. */
+    CHECK(signed_ok > trials / 4u);
+#endif
     /* Argument errors. */
     {
         int res = 0;

@@ -32,15 +32,17 @@ def test_sensor_vectors_are_paced_to_the_link_and_stay_fresh() -> None:
                 if f.kind == FrameKind.SLOT and f.slot == 0 and f.repeat == 0 and t_f > 0.1:
                     ages_s.append(t_f - f.value / 1e3)
     vector_bytes = len(node._bench.sensor_frames([0.0] * len(cfg.measured)))
-    assert max(pending) <= vector_bytes  # never more than the vector being sent
+    assert max(pending) <= vector_bytes  # the harness never holds more than one vector
     sent = n - node.sensor_vectors_skipped
     # One vector per UART time of a vector (simavr: 11 bit times per byte), give or take a step.
     vector_s = vector_bytes * 11 / cfg.bench_baud
     expected = n * step_s / vector_s
     assert abs(sent - expected) <= 0.1 * expected, (sent, expected)
-    # What the board sends up is fresh. Its age at the uplink frame's last byte: the vector's
-    # own UART time, the wait for the next vector, a vector decoded only after the tick when it
-    # ends < 600 us before it (bsp_avr.c), the uplink frame's UART time: 2.3-5.0 ms measured.
-    # Unpaced, the queue grew by ~0.9 ms per 0.1 ms step: ages of seconds after 0.5 s.
+    # What the board sends up is fresh: at most the vector's own UART time, one step of
+    # waiting, the decode of a vector that ends < 600 us before a tick deferred past it
+    # (bsp_avr.c) and the uplink frame's UART time old: 2.54 ms measured, every cycle. (Paced
+    # by simavr's 64-byte input buffer instead, ages were 2.3-5.0 ms; unpaced, the queue grew
+    # by ~0.9 ms per 0.1 ms step: ages of seconds after 0.5 s.)
+    frame_s = 24 * 11 / cfg.radio_baud
     assert len(ages_s) >= 10
-    assert 0.0 < min(ages_s) and max(ages_s) < 8e-3, ages_s
+    assert 0.0 < min(ages_s) and max(ages_s) <= vector_s + step_s + 600e-6 + frame_s, ages_s

@@ -1,7 +1,8 @@
-"""The lockstep board harness (hil/simavr/wnc_hil.c) with a small echo firmware.
+"""The lockstep board harness (hil/simavr/wnc_hil.c) with two small test firmwares.
 
 Checks what the board-in-the-loop relies on: bytes cross the UART at the simulated baud rate,
-nothing happens between host calls, runs are reproducible to the cycle, pin edges are stamped.
+nothing happens between host calls, runs are reproducible to the cycle, pin edges are stamped;
+and what the CPU-load figures rely on: cycles asleep, interrupt entries and the profile.
 """
 
 from __future__ import annotations
@@ -9,8 +10,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from hil.avr_board import AvrBoard
+from hil.profile import function_symbols
 
 ECHO = Path(__file__).resolve().parents[2] / "build" / "hil" / "echo_atmega328p.elf"
 F_CPU_HZ = 16_000_000
@@ -67,13 +70,14 @@ DUTY_PERIOD, DUTY_WORK = 16_000, 4_000  # cycles, as in tests/hil/apps/duty.c
 
 def test_sleep_accounting_gives_the_known_load() -> None:
     # The duty application works exactly DUTY_WORK cycles per DUTY_PERIOD (pin high) and sleeps
-    # otherwise; around the work come the timer interrupt (wake-up, entry, handler, reti) and
-    # the loop around the sleep and the delay: some tens of cycles (57 with avr-gcc 5.4 -Os).
-    # Counting a sleep as work would add ~12 000 per period; losing work would go below 0.
+    # otherwise; around the work come the timer interrupt (vector jump, handler, reti) and the
+    # loop around the sleep and the delay: 57 cycles with avr-gcc 5.4 -Os, counted instruction
+    # by instruction from its disassembly (simavr charges no interrupt response). Counting a
+    # sleep as work would add ~12 000 per period; losing work would go below 0.
     board = AvrBoard(DUTY, "atmega328p", F_CPU_HZ)
     board.watch_pin("B", 5)
     board.run_until(0.002)  # set-up, first periods
-    c0, s0 = board.cycle, board.sleep_cycles
+    c0, s0, (n0, w0) = board.cycle, board.sleep_cycles, board.irq_entries
     board.profile_start()
     board.pin_edges()
     board.run_until(0.102)  # 100 periods
@@ -87,7 +91,16 @@ def test_sleep_accounting_gives_the_known_load() -> None:
     periods = span / DUTY_PERIOD
     overhead = awake / periods - DUTY_WORK
     assert 20 <= overhead <= 120, overhead
-    # The flat profile adds up to the same split: work cycles plus the sleep entry.
+    # One timer interrupt per period, each waking the MCU from sleep.
+    n, w = board.irq_entries
+    assert abs((n - n0) - periods) <= 1 and (w - w0) == (n - n0), (n - n0, w - w0, periods)
+    # The profile puts the work where it is: the delay loop in main, the handler in its vector
+    # (14 instructions, 26 cycles per entry), nothing else of size.
     prof = board.profile().astype(np.int64)
-    assert prof[-1] == board.sleep_cycles - s0
-    assert prof[:-1].sum() == awake
+    per_period = {
+        name: prof[addr // 2 : (addr + size) // 2].sum() / periods
+        for addr, size, name in function_symbols(DUTY)
+        if name in ("main", "__vector_11")
+    }
+    assert DUTY_WORK <= per_period["main"] <= DUTY_WORK + overhead, per_period
+    assert per_period["__vector_11"] == pytest.approx(26, abs=1), per_period

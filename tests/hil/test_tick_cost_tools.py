@@ -10,7 +10,7 @@ import pytest
 
 from hil.bench_run import bench_command
 from hil.node_config import load_node_config
-from hil.profile import measure_profile
+from hil.profile import IRQ_RESPONSE_ROW, measure_profile
 from hil.tick_cost import measure
 
 
@@ -21,12 +21,22 @@ def figures():
     )
 
 
-def test_cpu_load_agrees_between_sleep_counter_and_profile(figures) -> None:
+def test_cpu_load_and_awake_pin_agree_on_the_interrupt_time(figures) -> None:
+    # Two independent counts: the awake pin (main loop, from pin edges) leaves out what runs
+    # while the main loop sleeps: the interrupt handlers, their response and the wake-up
+    # checks in bsp_idle (pin low). That difference in the CPU load (the harness's sleep
+    # count) must be most of the time the profile puts in those places (some handlers run
+    # while the main loop is awake): 93 % measured.
     cost, prof = figures
     assert cost.ticks == pytest.approx(prof.ticks, abs=1)
-    assert cost.cpu_load_pct == pytest.approx(prof.cpu_load_pct, abs=0.01)
-    # The main loop's awake pin leaves out the interrupts served while it sleeps.
-    assert 0.0 < cost.main_loop_load_pct < cost.cpu_load_pct
+    assert cost.cpu_load_pct == pytest.approx(prof.cpu_load_pct, abs=0.01)  # one definition
+    asleep_work = (cost.cpu_load_pct - cost.main_loop_load_pct) / 100 * cost.tick_period_cycles
+    places = sum(
+        r.per_tick
+        for r in prof.rows
+        if r.name.startswith("__vector_") or r.name in ("bsp_idle", IRQ_RESPONSE_ROW)
+    )
+    assert 0.7 * places <= asleep_work <= places, (asleep_work, places)
 
 
 def test_profile_rows_add_up_and_name_the_uart_handlers(figures) -> None:

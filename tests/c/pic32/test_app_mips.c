@@ -187,9 +187,38 @@ static int check_output_units(void) {
     }
     fail |= live < 100;
     fail |= memcmp(&si.rx.cnt, &out.rx.cnt, sizeof si.rx.cnt) != 0;
+    /* Absurd samples (1.5e38, far beyond the range but finite) saturate at max in output units
+     * too: gain * 1.5e38 is inf for gain > 2.3 (21.25 here), and inf - inf in the
+     * interpolation NaN, which would saturate to min. */
+    static wnc_app_t big;
+    static wnc_tx_t g2;
+    int at_max = 0;
+    (void)wnc_app_init(&big, 0u);
+    (void)wnc_tx_init(&g2, &down, 0u, 0u);
+    fail |= wnc_app_set_output_units(&big, gain, offset) != WNC_OK;
+    for (uint32_t k = 0; k < 200u; k++) {
+        uint32_t now = k * SUB_TICKS;
+        float u[WNC_APP_N_COMMANDS];
+        for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) u[i] = 1.5e38f;
+        uint8_t frame[WNC_FRAME_MAX_LEN];
+        size_t len = 0;
+        if (wnc_tx_tick(&g2, now, u, frame, sizeof frame, &len) == 1) {
+            (void)wnc_app_on_radio_bytes(&big, now, frame, len);
+        }
+        uint8_t up[WNC_FRAME_MAX_LEN];
+        size_t up_len = 0;
+        if (!wnc_app_tick(&big, now, up, &up_len)) {
+            int all = 1;
+            for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) all &= big.command[i] == big.out_max[i];
+            at_max += all;
+            fail |= !all;
+        }
+    }
+    fail |= at_max < 50;
     fail |= wnc_app_set_output_units(&out, gain, offset) != WNC_E_ARG; /* a tick has run */
-    fprintf(stderr, "output units: %d live ticks, worst |error| %g counts, %s\n", live,
-            (double)worst, fail ? "MISMATCH" : "gain * SI + offset");
+    fprintf(stderr, "output units: %d live ticks, worst |error| %g counts, %d ticks at max for "
+            "1.5e38 commands, %s\n", live, (double)worst, at_max,
+            fail ? "MISMATCH" : "gain * SI + offset");
     return fail;
 }
 
