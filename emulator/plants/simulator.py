@@ -417,6 +417,23 @@ def _rk4_stages(
     return x + (dt / 6.0) * (f0 + 2.0 * (k2 + k3) + k4)
 
 
+def _xi_step(
+    xi_at: Callable[[float], Array], xi_const: bool, xi0: Array, t_k: float, dt: float
+) -> tuple[Array, Array]:
+    """The disturbance at the middle and the end of the step from ``t_k``."""
+    if xi_const:
+        return xi0, xi0
+    return xi_at(t_k + 0.5 * dt), xi_at(t_k + dt)
+
+
+def _record(
+    recs: tuple[Array, ...], r: int, t: float, x: Array, u_a: Array, u_c: Array, psi: Array
+) -> None:
+    """Write recorded row ``r``: time, state, applied and commanded input, delayed output."""
+    rec_t, rec_x, rec_ua, rec_uc, rec_psi = recs
+    rec_t[r], rec_x[r], rec_ua[r], rec_uc[r], rec_psi[r] = t, x, u_a, u_c, psi
+
+
 def _run_open(
     plant: Plant,
     x: Array,
@@ -433,7 +450,7 @@ def _run_open(
     psi_hist: Callable[[float], Array],
 ) -> None:
     """Open loop: ``u_fn`` evaluated exactly at the delayed stage times (half-step index h)."""
-    rec_t, rec_x, rec_ua, rec_uc, rec_psi = recs
+    rec_psi = recs[4]
     h = 0.5 * dt
 
     def u_at_half(i: int, end: bool = False) -> Array:
@@ -454,19 +471,12 @@ def _run_open(
         xi_k = xi_next
         r = rec_of[k]
         if r >= 0:
-            rec_t[r] = t_k
-            rec_x[r] = x
-            rec_ua[r] = u0
-            rec_uc[r] = u_at_half(2 * k)
-            rec_psi[r] = psi_buf.read(k - m2)
+            _record(recs, r, t_k, x, u0, u_at_half(2 * k), psi_buf.read(k - m2))
         if k == n_steps:
             break
         u_mid = u_at_half(2 * k + 1 - 2 * m1)
         u_next = u_at_half(2 * k + 2 - 2 * m1, end=True)
-        if xi_const:
-            xi_mid = xi_next = xi0
-        else:
-            xi_mid, xi_next = xi_at(t_k + h), xi_at(t_k + dt)
+        xi_mid, xi_next = _xi_step(xi_at, xi_const, xi0, t_k, dt)
         f0 = plant.f(x, u0, xi_k)
         x = _rk4_stages(plant, x, dt, (u0, u_mid, u_next), (xi_k, xi_mid, xi_next), f0)
 
@@ -487,9 +497,8 @@ def _run_sampled(
     psi_hist: Callable[[float], Array],
 ) -> None:
     """Sampled controller: one call per step at ``t_k``, output held, delays in grid steps."""
-    rec_t, rec_x, rec_ua, rec_uc, rec_psi = recs
+    rec_ua, rec_psi = recs[2], recs[4]
     batch, n_u = rec_ua.shape[1:]
-    h = 0.5 * dt
     psi_buf = RingBuffer(m2 + 1, rec_psi.shape[1:], lambda i: psi_hist(i * dt), -m2)
     u_buf = RingBuffer(m1 + 1, (batch, n_u), lambda i: u_hist(i * dt), -m1)
     xi0 = xi_at(0.0)
@@ -504,17 +513,10 @@ def _run_sampled(
         xi_k = xi_next
         r = rec_of[k]
         if r >= 0:
-            rec_t[r] = t_k
-            rec_x[r] = x
-            rec_ua[r] = u_a
-            rec_uc[r] = u_cmd
-            rec_psi[r] = psi_d
+            _record(recs, r, t_k, x, u_a, u_cmd, psi_d)
         if k == n_steps:
             break
-        if xi_const:
-            xi_mid = xi_next = xi0
-        else:
-            xi_mid, xi_next = xi_at(t_k + h), xi_at(t_k + dt)
+        xi_mid, xi_next = _xi_step(xi_at, xi_const, xi0, t_k, dt)
         f0 = plant.f(x, u_a, xi_k)
         x = _rk4_stages(plant, x, dt, (u_a, u_a, u_a), (xi_k, xi_mid, xi_next), f0)
 
@@ -545,7 +547,7 @@ def _run_block(
     completed from the Hermite interpolant. With ``m ≥ 1`` every read (``2k + s − 2m``,
     ``s ∈ {0, 1, 2}``) is at most ``2k``, hence already written.
     """
-    rec_t, rec_x, rec_ua, rec_uc, rec_psi = recs
+    rec_ua, rec_psi = recs[2], recs[4]
     batch, n_u = rec_ua.shape[1:]
     h = 0.5 * dt
     AT, BT, CT, DT = blk.A.T, blk.B.T, blk.C.T, blk.D.T
@@ -608,18 +610,11 @@ def _run_block(
                 u_buf.write(2 * k - 1, command(xc_mid, psi_d_mid))
         r = rec_of[k]
         if r >= 0:
-            rec_t[r] = t_k
-            rec_x[r] = x
-            rec_ua[r] = u_a
-            rec_uc[r] = u_cmd
-            rec_psi[r] = psi_d
+            _record(recs, r, t_k, x, u_a, u_cmd, psi_d)
             rec_xc[r] = xc
         if k == n_steps:
             break
-        if xi_const:
-            xi_mid = xi_next = xi0
-        else:
-            xi_mid, xi_next = xi_at(t_k + h), xi_at(t_k + dt)
+        xi_mid, xi_next = _xi_step(xi_at, xi_const, xi0, t_k, dt)
         i = 2 * k
         f1, fc1, _, _ = stage(i + 1, x + h * f0, xc + h * fc0, xi_mid)
         f2, fc2, _, _ = stage(i + 1, x + h * f1, xc + h * fc1, xi_mid)
