@@ -705,12 +705,7 @@ def closed_loop_response(
     omega_rad_s : array_like
         Frequencies ω (rad/s).
     """
-    w = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
-    K = np.atleast_2d(np.asarray(K, dtype=float))
-    zu = np.exp(-1j * w * plant.tau_u_s)
-    rhs = np.einsum("nm,wmp->wnp", plant.B, G_jw)
-    X = _loop_solve(plant, K, w, rhs)
-    return zu[:, None, None] * np.einsum("pn,wnk->wpk", plant.C, X)
+    return np.einsum("pn,wnk->wpk", plant.C, state_response(plant, K, G_jw, omega_rad_s))
 
 
 def disturbance_response(plant: DelayedPlant, K: ArrayLike, omega_rad_s: ArrayLike) -> CArray:
