@@ -21,7 +21,7 @@ from emulator.cosim.ground_node import GroundNode
 from emulator.plants.base import Plant
 from hil.node_config import NodeConfig
 
-__all__ = ["LoopRun", "radio_networks", "run_loop", "scheme_delays"]
+__all__ = ["LoopRun", "radio_networks", "run_counters", "run_loop", "scheme_delays"]
 
 Array = NDArray[np.float64]
 
@@ -220,12 +220,7 @@ def run_loop(
         if scheme
         else gnode.delay_report(res, pnode)
     )
-    counters = {
-        "ground": gnode.counters(),
-        "plant_node": pnode.counters() if hasattr(pnode, "counters") else {},
-        "uplink_frames": len(res.uplink_sent),
-        "downlink_frames": len(res.downlink_sent),
-    }
+    counters = run_counters(res, gnode, pnode)
     return LoopRun(
         result=res,
         t_ground=tg,
@@ -238,6 +233,30 @@ def run_loop(
         scheme=scheme,
         rtf=float(duration_s / res.wall_s) if res.wall_s > 0 else float("inf"),
     )
+
+
+def run_counters(res: Any, gnode: Any, pnode: Any) -> dict[str, Any]:
+    """Protocol counters of a finished run: both nodes' and the frames sent each way.
+
+    Parameters
+    ----------
+    res : CosimResult
+        The engine's result.
+    gnode, pnode : object
+        Ground and plant-side node (a plant-side node without ``counters()``, e.g. a board,
+        reports ``{}``).
+
+    Returns
+    -------
+    dict
+        ``ground``, ``plant_node`` (counter dicts), ``uplink_frames``, ``downlink_frames``.
+    """
+    return {
+        "ground": gnode.counters(),
+        "plant_node": pnode.counters() if hasattr(pnode, "counters") else {},
+        "uplink_frames": len(res.uplink_sent),
+        "downlink_frames": len(res.downlink_sent),
+    }
 
 
 def scheme_delays(

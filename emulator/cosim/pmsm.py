@@ -332,7 +332,7 @@ def run_pmsm_loop(
     """
     from emulator.cosim.engine import Cosim
     from emulator.cosim.ground_node import GroundNode
-    from emulator.cosim.loop import radio_networks, scheme_delays
+    from emulator.cosim.loop import radio_networks, run_counters, scheme_delays
 
     up, down = radio_networks(seed, distance_m, radio_params)
     ctrl = _controller(plant, d, cfg.sub_s)
@@ -370,12 +370,7 @@ def run_pmsm_loop(
         if scheme
         else gnode.delay_report(res, pnode)
     )
-    counters = {
-        "ground": gnode.counters(),
-        "plant_node": pnode.counters() if hasattr(pnode, "counters") else {},
-        "uplink_frames": len(res.uplink_sent),
-        "downlink_frames": len(res.downlink_sent),
-    }
+    counters = run_counters(res, gnode, pnode)
     return PMSMRun(res, tg, psi_r, u_cmd, delays, counters, scheme)
 
 
