@@ -292,6 +292,17 @@ def _first_crossing_spectral(
     return float("inf")
 
 
+def _abscissa_of_delay(A0: Array, A1: Array, n_cheb: int) -> Callable[[float], float]:
+    """``τ ↦`` spectral abscissa of ``ẋ = A0 x + A1 x(t − τ)`` (eigenvalues of A0 + A1 at 0)."""
+
+    def abscissa(t: float) -> float:
+        if t == 0.0:
+            return float(np.max(np.linalg.eigvals(A0 + A1).real))
+        return spectral_abscissa(A0, A1, t, n_cheb)
+
+    return abscissa
+
+
 def delay_margin_spectral(
     A0: ArrayLike,
     A1: ArrayLike,
@@ -320,12 +331,7 @@ def delay_margin_spectral(
     """
     A0 = np.atleast_2d(np.asarray(A0, dtype=float))
     A1 = np.atleast_2d(np.asarray(A1, dtype=float))
-
-    def abscissa(t: float) -> float:
-        if t == 0.0:
-            return float(np.max(np.linalg.eigvals(A0 + A1).real))
-        return spectral_abscissa(A0, A1, t, n_cheb)
-
+    abscissa = _abscissa_of_delay(A0, A1, n_cheb)
     return _first_crossing_spectral(abscissa, 0.0, tau_upper_s, n_grid)
 
 
@@ -377,12 +383,7 @@ def regional_delay_margin(
     """
     A0 = np.atleast_2d(np.asarray(A0, dtype=float))
     A1 = np.atleast_2d(np.asarray(A1, dtype=float))
-
-    def abscissa(t: float) -> float:
-        if t == 0.0:
-            return float(np.max(np.linalg.eigvals(A0 + A1).real))
-        return spectral_abscissa(A0, A1, t, n_cheb)
-
+    abscissa = _abscissa_of_delay(A0, A1, n_cheb)
     tau = _first_crossing_spectral(abscissa, lam, tau_upper_s, n_grid)
     check = None
     if 0.0 < tau < float("inf"):
