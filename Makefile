@@ -16,7 +16,7 @@ BUILD  := build
 # Debian packages the build and tests need (cross compilers, simulators, Python headers for cffi).
 APT_PACKAGES := gcc make python3 python3-venv python3-dev pkg-config \
                 gcc-avr avr-libc binutils-avr simavr libsimavr-dev libelf-dev \
-                gcc-mipsel-linux-gnu qemu-user avrdude arduino-core-avr
+                gcc-mipsel-linux-gnu libc6-dev-mipsel-cross qemu-user avrdude arduino-core-avr
 
 # Aggregates that mk/*.mk fragments append to.
 BUILD_TARGETS    :=

@@ -10,8 +10,9 @@ ECHO_ELF      := $(HIL_BUILD)/echo_atmega328p.elf
 DUTY_ELF      := $(HIL_BUILD)/duty_atmega328p.elf
 LIBWNCHIL     := $(HIL_BUILD)/libwnchil.so
 
-HIL_CFLAGS := -std=gnu99 -O2 -Wall -Wextra -Werror $(shell pkg-config --cflags simavr 2>/dev/null)
-HIL_LIBS   := $(shell pkg-config --libs simavr 2>/dev/null) -lelf -lutil
+# Deferred (=): pkg-config runs when a recipe needs the flags, after the apt step of the same run.
+HIL_CFLAGS = -std=gnu99 -O2 -Wall -Wextra -Werror $(shell pkg-config --cflags simavr 2>/dev/null)
+HIL_LIBS   = $(shell pkg-config --libs simavr 2>/dev/null) -lelf -lutil
 
 $(BOOTSIM): hil/simavr/bootsim.c | apt
 	@mkdir -p $(@D)
