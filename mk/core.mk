@@ -62,13 +62,13 @@ $(CORE_B)/wnc_vectors.h: $(CORE_VECTORS) tests/c/gen_vectors.py $(SETUP_STAMP)
 # Host libraries: build/host/libwnc.a and build/host/libwnc.so.
 $(CORE_HOST_LIB)/obj/%.o: $(CORE_DIR)/%.c $(CORE_HDRS) $(MAVLINK_STAMP)
 	@mkdir -p $(@D)
-	gcc $(CORE_HOST_CFLAGS) -c $< -o $@
+	$(CC) $(CORE_HOST_CFLAGS) -c $< -o $@
 CORE_HOST_OBJS := $(patsubst $(CORE_DIR)/%.c,$(CORE_HOST_LIB)/obj/%.o,$(CORE_SRCS))
 $(CORE_HOST_LIB)/libwnc.a: $(CORE_HOST_OBJS)
 	@rm -f $@
 	ar rcs $@ $^
 $(CORE_HOST_LIB)/libwnc.so: $(CORE_HOST_OBJS)
-	gcc -shared -o $@ $^
+	$(CC) -shared -o $@ $^
 
 .PHONY: core-mavlink core-host-lib test-c-host test-c-mips test-c-avr core-sizes bench-core
 core-mavlink: $(MAVLINK_STAMP)
@@ -76,30 +76,30 @@ core-host-lib: $(CORE_HOST_LIB)/libwnc.a $(CORE_HOST_LIB)/libwnc.so $(CORE_HOST_
 
 # Host example of the API (firmware/host): tx -> bytes -> rx -> DQI in one process.
 $(CORE_HOST_LIB)/wnc_loopback: firmware/host/wnc_loopback.c $(CORE_HOST_LIB)/libwnc.a $(CORE_HDRS)
-	gcc $(CORE_WARN) -O2 $(CORE_INC) $< $(CORE_HOST_LIB)/libwnc.a -o $@
+	$(CC) $(CORE_WARN) -O2 $(CORE_INC) $< $(CORE_HOST_LIB)/libwnc.a -o $@
 
 # ---------------------------------------------------------------------------------------------
 # C unit tests: the same sources on the three instruction sets.
 $(CORE_B)/host/wnc_tests: $(CORE_SRCS) $(CORE_HDRS) $(CORE_TEST_SRCS) $(CORE_TEST_HDRS) $(MAVLINK_STAMP)
 	@mkdir -p $(@D)
-	gcc $(CORE_SAN_CFLAGS) $(CORE_SRCS) $(CORE_TEST_SRCS) -lm -o $@
+	$(CC) $(CORE_SAN_CFLAGS) $(CORE_SRCS) $(CORE_TEST_SRCS) -lm -o $@
 # The signing code (WNC_WITH_SIGNING=1) is tested on the host too.
 $(CORE_B)/host/wnc_tests_signing: $(CORE_SRCS) $(CORE_HDRS) $(CORE_TEST_SRCS) $(CORE_TEST_HDRS) $(MAVLINK_STAMP)
 	@mkdir -p $(@D)
-	gcc $(CORE_SAN_CFLAGS) -DWNC_WITH_SIGNING=1 $(CORE_SRCS) $(CORE_TEST_SRCS) -lm -o $@
+	$(CC) $(CORE_SAN_CFLAGS) -DWNC_WITH_SIGNING=1 $(CORE_SRCS) $(CORE_TEST_SRCS) -lm -o $@
 
 # The largest configuration (n_s <= 31, r_p <= 255, window 16): the same tests must pass.
 CORE_MAX_CONFIG := -DWNC_MAX_SIGNALS=31 -DWNC_MAX_REPEATS=255 -DWNC_RX_LOCK_WINDOW=16
 $(CORE_B)/host/wnc_tests_maxcfg: $(CORE_SRCS) $(CORE_HDRS) $(CORE_TEST_SRCS) $(CORE_TEST_HDRS) $(MAVLINK_STAMP)
 	@mkdir -p $(@D)
-	gcc $(CORE_SAN_CFLAGS) $(CORE_MAX_CONFIG) $(CORE_SRCS) $(CORE_TEST_SRCS) -lm -o $@
+	$(CC) $(CORE_SAN_CFLAGS) $(CORE_MAX_CONFIG) $(CORE_SRCS) $(CORE_TEST_SRCS) -lm -o $@
 
 # Cross-check against the reference MAVLink C library generated from wnc.xml (host only: it uses
 # the generated helpers' global channel state), signed and unsigned frames.
 $(CORE_B)/host/ref_mavlink: tests/c/ref_mavlink.c $(CORE_SRCS) $(CORE_HDRS) tests/c/wnc_test.h \
     tests/c/wnc_test_config.h $(MAVLINK_STAMP)
 	@mkdir -p $(@D)
-	gcc $(CORE_SAN_CFLAGS) -DWNC_WITH_SIGNING=1 $(CORE_SRCS) $< -o $@
+	$(CC) $(CORE_SAN_CFLAGS) -DWNC_WITH_SIGNING=1 $(CORE_SRCS) $< -o $@
 
 test-c-host: $(CORE_B)/host/wnc_tests $(CORE_B)/host/wnc_tests_signing $(CORE_B)/host/ref_mavlink \
     $(CORE_B)/host/wnc_tests_maxcfg \
@@ -134,12 +134,12 @@ test-c-mips: $(CORE_B)/mips/wnc_tests
 
 $(CORE_SIMAVR_RUN): tests/c/simavr_run.c | apt
 	@mkdir -p $(@D)
-	gcc -std=gnu99 -O2 -Wall -Wextra -Werror -I/usr/include/simavr $< -lsimavr -lelf -o $@
+	$(CC) -std=gnu99 -O2 -Wall -Wextra -Werror $(SIMAVR_CFLAGS) $< $(SIMAVR_LIBS) -o $@
 
 $(CORE_B)/avr/wnc_tests_%.elf: $(CORE_SRCS) $(CORE_HDRS) $(CORE_TEST_SRCS) $(CORE_TEST_HDRS) $(MAVLINK_STAMP) | apt
 	@mkdir -p $(@D)
 	$(CORE_AVR_CC) -mmcu=atmega328p -DWT_MCU_NAME='"atmega328p"' -DWT_SUITE=$* $(CORE_AVR_CFLAGS) \
-	  $(CORE_TEST_INC) -I/usr/include/simavr $(CORE_SRCS) $(CORE_TEST_SRCS) $(CORE_AVR_LDFLAGS) -lm -o $@
+	  $(CORE_TEST_INC) $(SIMAVR_CFLAGS) $(CORE_SRCS) $(CORE_TEST_SRCS) $(CORE_AVR_LDFLAGS) -lm -o $@
 
 test-c-avr: $(CORE_AVR_TESTS) $(CORE_SIMAVR_RUN)
 	@echo "== C tests, simavr atmega328p @ 16 MHz (one ELF per suite)"
@@ -182,7 +182,7 @@ $(CORE_B)/atmega2560/libwnc.a: $(addprefix $(CORE_B)/atmega2560/obj/,$(CORE_OBJ_
 $(CORE_B)/pic32mk/libwnc.a: $(addprefix $(CORE_B)/pic32mk/obj/,$(CORE_OBJ_NAMES))
 	@rm -f $@; mipsel-linux-gnu-ar rcs $@ $^
 
-CORE_PROBE_FLAGS := -mmcu=atmega328p $(CORE_AVR_SIZE_FLAGS) -Ibench/core -I/usr/include/simavr
+CORE_PROBE_FLAGS = -mmcu=atmega328p $(CORE_AVR_SIZE_FLAGS) -Ibench/core $(SIMAVR_CFLAGS)
 $(CORE_B)/probe/size_probe.elf: bench/core/size_probe.c bench/core/avr_console.h \
     $(addprefix $(CORE_B)/atmega328p-lto/obj/,$(CORE_OBJ_NAMES)) | apt
 	@mkdir -p $(@D)
@@ -215,12 +215,12 @@ FIRMWARE_TARGETS += core-sizes
 # in simavr (atmega328p, 16 MHz, same flags as the size build), n_s = 6, r_p = 2.
 $(CORE_B)/bench/bench_host: bench/core/bench_host.c bench/core/bench_common.h $(CORE_HOST_LIB)/libwnc.so
 	@mkdir -p $(@D)
-	gcc $(CORE_WARN) -O2 $(CORE_INC) -Ibench/core $< -L$(CORE_HOST_LIB) -l:libwnc.so \
+	$(CC) $(CORE_WARN) -O2 $(CORE_INC) -Ibench/core $< -L$(CORE_HOST_LIB) -l:libwnc.so \
 	  -Wl,-rpath,$(abspath $(CORE_HOST_LIB)) -o $@
 $(CORE_B)/bench/bench_avr.elf: bench/core/bench_avr.c bench/core/bench_common.h bench/core/avr_console.h \
     $(CORE_SRCS) $(CORE_HDRS) $(MAVLINK_STAMP) | apt
 	@mkdir -p $(@D)
-	$(CORE_AVR_CC) -mmcu=atmega328p $(CORE_AVR_SIZE_FLAGS) -Ibench/core -I/usr/include/simavr $< \
+	$(CORE_AVR_CC) -mmcu=atmega328p $(CORE_AVR_SIZE_FLAGS) -Ibench/core $(SIMAVR_CFLAGS) $< \
 	  $(CORE_SRCS) $(CORE_AVR_LDFLAGS) -o $@
 
 bench-core: $(CORE_B)/bench/bench_host $(CORE_B)/bench/bench_avr.elf $(CORE_SIMAVR_RUN)
@@ -230,3 +230,9 @@ bench-core: $(CORE_B)/bench/bench_host $(CORE_B)/bench/bench_avr.elf $(CORE_SIMA
 	@$(CORE_SIMAVR_RUN) $(CORE_B)/bench/bench_avr.elf 2>&1 | grep -v '^Loaded '
 
 BENCH_TARGETS += bench-core
+
+# The atmega328p budget (core flash <= 6 KB, node state <= 512 B) fails `make test`, not only
+# `make firmware`: core_sizes.py exits 1 over budget.
+.PHONY: test-core-budget
+test-core-budget: core-sizes
+C_TEST_TARGETS += test-core-budget

@@ -3,20 +3,24 @@
 
 HIL_BUILD     := $(BUILD)/hil
 BOOTSIM       := $(HIL_BUILD)/bootsim
-OPTIBOOT_DIR  := /usr/share/arduino/hardware/arduino/avr/bootloaders/optiboot
+# Where arduino-core-avr put optiboot's sources, asked of dpkg when a recipe needs it (deferred: the
+# package may be installed by the apt step of this very run); Debian 12's path if dpkg is silent.
+OPTIBOOT_DIR   = $(or $(patsubst %/optiboot.c,%,$(firstword $(shell dpkg -L arduino-core-avr \
+                   2>/dev/null | grep '/optiboot/optiboot.c$$'))),$(OPTIBOOT_DEBIAN))
+OPTIBOOT_DEBIAN := /usr/share/arduino/hardware/arduino/avr/bootloaders/optiboot
 OPTIBOOT_HEX  := $(HIL_BUILD)/optiboot_atmega328.hex
 BANNER_HEX    := $(HIL_BUILD)/banner_atmega328p.hex
 ECHO_ELF      := $(HIL_BUILD)/echo_atmega328p.elf
 DUTY_ELF      := $(HIL_BUILD)/duty_atmega328p.elf
 LIBWNCHIL     := $(HIL_BUILD)/libwnchil.so
 
-# Deferred (=): pkg-config runs when a recipe needs the flags, after the apt step of the same run.
-HIL_CFLAGS = -std=gnu99 -O2 -Wall -Wextra -Werror $(shell pkg-config --cflags simavr 2>/dev/null)
-HIL_LIBS   = $(shell pkg-config --libs simavr 2>/dev/null) -lelf -lutil
+# Deferred (=): SIMAVR_* run pkg-config when a recipe needs them (see the Makefile).
+HIL_CFLAGS = -std=gnu99 -O2 -Wall -Wextra -Werror $(SIMAVR_CFLAGS)
+HIL_LIBS   = $(SIMAVR_LIBS) -lutil
 
 $(BOOTSIM): hil/simavr/bootsim.c | apt
 	@mkdir -p $(@D)
-	gcc $(HIL_CFLAGS) $< -o $@ $(HIL_LIBS)
+	$(CC) $(HIL_CFLAGS) $< -o $@ $(HIL_LIBS)
 
 # Optiboot from Debian's arduino-core-avr source with the Uno's settings (115200 baud, 16 MHz,
 # boot section 0x7E00) but LED_START_FLASHES=0: the packaged .hex (with 3 flashes) is 532 B and
@@ -39,7 +43,7 @@ $(BANNER_HEX): tests/hil/apps/banner.c | apt
 
 $(LIBWNCHIL): hil/simavr/wnc_hil.c hil/simavr/wnc_hil.h | apt
 	@mkdir -p $(@D)
-	gcc $(HIL_CFLAGS) -fPIC -shared $< -o $@ $(HIL_LIBS)
+	$(CC) $(HIL_CFLAGS) -fPIC -shared $< -o $@ $(HIL_LIBS)
 
 $(ECHO_ELF): tests/hil/apps/echo.c | apt
 	@mkdir -p $(@D)

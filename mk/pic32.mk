@@ -56,19 +56,19 @@ $(BUILD)/pic32/test_app_mips: $(PIC32_APP_TEST_SRC) $(FW_APP_SRCS) $(FW_APP_HDRS
 $(BUILD)/pic32/test_app_host: $(PIC32_APP_TEST_SRC) $(FW_APP_SRCS) $(FW_APP_HDRS) $(FW_CORE_SRCS) \
     $(FW_CORE_HDRS) $(FW_BUILD)/quadrotor/wnc_app_config.h $(MAVLINK_STAMP)
 	@mkdir -p $(@D)
-	gcc $(PIC32_APP_TEST_CFLAGS) $(PIC32_APP_TEST_SRC) firmware/app/wnc_app.c \
+	$(CC) $(PIC32_APP_TEST_CFLAGS) $(PIC32_APP_TEST_SRC) firmware/app/wnc_app.c \
 	  firmware/app/wnc_bench.c $(FW_CORE_SRCS) -o $@
 
 # Intrusive host test of the BSP logic with a fake register file (tests/c/pic32/test_bsp_host.c).
 $(BUILD)/pic32/test_bsp_host: tests/c/pic32/test_bsp_host.c $(PIC32_DIR)/bsp_pic32.c $(PIC32_HDRS) \
     firmware/app/wnc_bench.c $(FW_APP_HDRS) $(FW_CORE_HDRS) $(FW_BUILD)/quadrotor/wnc_app_config.h
 	@mkdir -p $(@D)
-	gcc $(PIC32_APP_TEST_CFLAGS) -I$(PIC32_DIR) tests/c/pic32/test_bsp_host.c firmware/app/wnc_bench.c -o $@
+	$(CC) $(PIC32_APP_TEST_CFLAGS) -I$(PIC32_DIR) tests/c/pic32/test_bsp_host.c firmware/app/wnc_bench.c -o $@
 
 # The image's freestanding string functions against reference loops (host, functions renamed).
 $(BUILD)/pic32/test_string_host: tests/c/pic32/test_string_host.c $(PIC32_DIR)/string.c
 	@mkdir -p $(@D)
-	gcc -std=c99 -O2 -fno-builtin -Wall -Wextra -Werror -pedantic -Wconversion $< -o $@
+	$(CC) -std=c99 -O2 -fno-builtin -Wall -Wextra -Werror -pedantic -Wconversion $< -o $@
 
 .PHONY: firmware-pic32 firmware-pic32-sizes test-pic32-app test-pic32-bsp
 firmware-pic32: $(PIC32_IMAGES) $(BUILD)/pic32/test_app_mips $(BUILD)/pic32/test_app_host \

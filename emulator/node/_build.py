@@ -19,6 +19,7 @@ from pathlib import Path
 from cffi import FFI
 
 from ground.protocol._build import CORE_FLAGS, INCLUDE_DIRS
+from ground.protocol._cdef import host_cc
 
 __all__ = ["APP_CDEF", "build"]
 
@@ -79,7 +80,8 @@ def build(plant: str) -> Path:
     objects = []
     for src in [APP / "wnc_app.c", APP / "wnc_bench.c", *sorted(CORE.glob("*.c"))]:
         obj = out / f"{src.stem}.o"
-        cmd = ["gcc", *CORE_FLAGS, *(f"-I{d}" for d in includes), "-c", str(src), "-o", str(obj)]
+        cmd = [*host_cc(), *CORE_FLAGS, *(f"-I{d}" for d in includes), "-c", str(src),
+               "-o", str(obj)]
         subprocess.run(cmd, check=True)
         objects.append(str(obj))
     ffi = FFI()

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from cffi import FFI
 
-from ground.protocol._cdef import cdef_from_headers
+from ground.protocol._cdef import cdef_from_headers, host_cc
 
 __all__ = ["CORE_FLAGS", "HEADERS", "INCLUDE_DIRS", "build", "make_ffi"]
 
@@ -74,7 +74,7 @@ def _compile_core() -> None:
     BUILD.mkdir(parents=True, exist_ok=True)
     for src in sorted(CORE.glob("*.c")):
         obj = BUILD / f"{src.stem}.o"
-        cmd = ["gcc", *CORE_FLAGS, *DEFINES, *(f"-I{d}" for d in INCLUDE_DIRS)]
+        cmd = [*host_cc(), *CORE_FLAGS, *DEFINES, *(f"-I{d}" for d in INCLUDE_DIRS)]
         subprocess.run([*cmd, "-c", str(src), "-o", str(obj)], check=True)
 
 

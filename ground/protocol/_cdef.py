@@ -19,7 +19,9 @@ with the standard integer types pre-declared.
 
 from __future__ import annotations
 
+import os
 import re
+import shlex
 import subprocess
 import tempfile
 from collections.abc import Sequence
@@ -39,11 +41,16 @@ _OBJECT_MACRO = re.compile(r"^#define (WNC_\w+) (.+)$")
 _INTEGER_EXPR = re.compile(r"^[\w\s()+\-*/<>|&~^]+$")
 
 
+def host_cc() -> list[str]:
+    """Host C compiler command: ``$CC`` (the Makefile exports it), else ``gcc``."""
+    return shlex.split(os.environ.get("CC") or "gcc")
+
+
 def _run_cpp(headers: Sequence[Path], include_dirs: Sequence[Path], flags: Sequence[str]) -> str:
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / "all_headers.c"
         src.write_text("".join(f'#include "{h.resolve()}"\n' for h in headers))
-        cmd = ["gcc", "-E", "-std=c99", *flags, *(f"-I{d}" for d in include_dirs), str(src)]
+        cmd = [*host_cc(), "-E", "-std=c99", *flags, *(f"-I{d}" for d in include_dirs), str(src)]
         return subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
 
 

@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 from ground.cli.main import app
 from ground.protocol import core
 from ground.protocol._build import HEADERS, INCLUDE_DIRS
+from ground.protocol._cdef import host_cc
 from ground.protocol.fig33 import fig33_rows
 from ground.protocol.reference import Scheme, reconstruct, test_signal
 
@@ -53,7 +54,7 @@ def test_struct_sizes_match_a_plain_c_build(tmp_path: Path) -> None:
     )
     exe = tmp_path / "sizes"
     includes = [f"-I{d}" for d in INCLUDE_DIRS]
-    subprocess.run(["gcc", "-std=c99", *includes, str(src), "-o", str(exe)], check=True)
+    subprocess.run([*host_cc(), "-std=c99", *includes, str(src), "-o", str(exe)], check=True)
     sizes = [int(x) for x in subprocess.run([str(exe)], capture_output=True, text=True,
                                             check=True).stdout.split()]  # fmt: skip
     assert sizes == [core.ffi.sizeof(t) for t in _STRUCTS]
