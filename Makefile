@@ -95,7 +95,7 @@ apt:
 python-check:
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else 1)' 2>/dev/null || { \
 	  echo "setup: WNC needs Python >= 3.11 (tomllib); '$(PYTHON)' is" \
-	       "$$($(PYTHON) -V 2>&1 || echo 'not installed'). Run make with PYTHON=python3.11 or newer."; \
+	       "$$($(PYTHON) -V 2>&1 || echo 'not a Python that runs'). Run make with PYTHON=python3.11 or newer."; \
 	  exit 1; }
 
 $(SETUP_STAMP): requirements.lock pyproject.toml | apt python-check
