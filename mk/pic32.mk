@@ -14,7 +14,8 @@ PIC32_CC      := mipsel-linux-gnu-gcc
 PIC32_OBJCOPY := mipsel-linux-gnu-objcopy
 PIC32_SIZE    := mipsel-linux-gnu-size
 PIC32_DIR     := firmware/pic32
-PIC32_SRCS    := $(PIC32_DIR)/crt0.S $(PIC32_DIR)/bsp_pic32.c $(PIC32_DIR)/string.c
+PIC32_SRCS    := $(PIC32_DIR)/crt0.S $(PIC32_DIR)/bsp_pic32.c $(PIC32_DIR)/string.c \
+                 $(PIC32_DIR)/devcfg.c
 PIC32_HDRS    := $(wildcard $(PIC32_DIR)/*.h)
 PIC32_LDS     := $(PIC32_DIR)/pic32mk.ld
 

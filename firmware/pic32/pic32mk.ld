@@ -7,8 +7,7 @@
  *   program flash 1 MB       kseg0 0x9D000000  phys 0x1D000000  EBASE, vectors, code, rodata,
  *                                                               initial values of .data
  *   data RAM 256 KB          kseg0 0x80000000  phys 0x00000000  .data, .bss, stack (top down)
- * The configuration words (0xBFC03FC0..0xBFC03FFF in the same boot-flash page) are not in this
- * image: docs/pic32.md lists the values and how MPLAB IPE / MPLAB X sets them.
+ *   configuration words     kseg1 0xBFC03FC0  phys 0x1FC03FC0  DEVCFG3..DEVCFG0 (devcfg.c)
  */
 OUTPUT_FORMAT("elf32-tradlittlemips")
 OUTPUT_ARCH(mips)
@@ -21,6 +20,8 @@ MEMORY
 {
   boot_v   (rx)  : ORIGIN = 0xBFC00000, LENGTH = 0x480
   boot_p         : ORIGIN = 0x1FC00000, LENGTH = 0x480
+  devcfg_v (r)   : ORIGIN = 0xBFC03FC0, LENGTH = 0x10
+  devcfg_p       : ORIGIN = 0x1FC03FC0, LENGTH = 0x10
   pflash_v (rx)  : ORIGIN = 0x9D000000, LENGTH = 0x100000
   pflash_p       : ORIGIN = 0x1D000000, LENGTH = 0x100000
   ram      (rw!x): ORIGIN = 0x80000000, LENGTH = 0x40000
@@ -30,6 +31,8 @@ SECTIONS
 {
   .reset 0xBFC00000 : { KEEP(*(.reset)) } > boot_v AT > boot_p
   .bev_excpt 0xBFC00380 : AT(0x1FC00380) { KEEP(*(.bev_handler)) } > boot_v
+  .devcfg 0xBFC03FC0 : { KEEP(*(.devcfg)) } > devcfg_v AT > devcfg_p
+  ASSERT(SIZEOF(.devcfg) == 0x10, "DEVCFG3..DEVCFG0 must be exactly four words")
 
   /* EBASE page: general exception at +0x180, interrupt vector at +0x200. */
   .vectors _ebase_address :

@@ -28,6 +28,8 @@ PLANTS_REQUIRED = ("quadrotor", "crane")  # firmware/config/*.toml present when 
 
 # DS60001519 §4 Figure 4-1 (PIC32MK1024MCM100): (virtual base, physical base, size).
 BOOT = (0xBFC00000, 0x1FC00000, 0x480)  # reset + BEV vectors, below the debug vector 0x480
+# DEVCFG3..DEVCFG0 in the lower boot alias (PIC32MK-MC_DFP configuration.data CWORDs).
+DEVCFG = (0xBFC03FC0, 0x1FC03FC0, 0x10)
 PFLASH = (0x9D000000, 0x1D000000, 0x100000)  # 1 MB program flash
 RAM = (0x80000000, 0x00000000, 0x40000)  # 256 KB data RAM
 RESET_VECTOR = 0xBFC00000  # MIPS32 PRA: reset/NMI vector (kseg1)
@@ -97,7 +99,7 @@ def _inside(addr: int, size: int, region: tuple[int, int, int], virtual: bool = 
 
 def test_linker_script_matches_datasheet_map() -> None:
     text = (ROOT / "firmware/pic32/pic32mk.ld").read_text()
-    for name, (v, p, size) in {"boot": BOOT, "pflash": PFLASH}.items():
+    for name, (v, p, size) in {"boot": BOOT, "devcfg": DEVCFG, "pflash": PFLASH}.items():
         assert re.search(rf"{name}_v.*ORIGIN = 0x{v:08X}, LENGTH = 0x{size:X}\b", text), name
         assert re.search(rf"{name}_p.*ORIGIN = 0x{p:08X}, LENGTH = 0x{size:X}\b", text), name
     assert re.search(rf"ram .*ORIGIN = 0x{RAM[0]:08X}, LENGTH = 0x{RAM[2]:X}\b", text)
@@ -131,13 +133,14 @@ def test_vectors_and_reset_code(images: list[Path]) -> None:
 def test_sections_inside_memory_map(images: list[Path]) -> None:
     for elf in images:
         for name, addr, size, _ in _sections(elf):
-            assert any(_inside(addr, size, r) for r in (BOOT, PFLASH, RAM)), (elf.name, name)
+            inside = any(_inside(addr, size, r) for r in (BOOT, DEVCFG, PFLASH, RAM))
+            assert inside, (elf.name, name)
         for vaddr, paddr, filesz, memsz in _load_segments(elf):
             if filesz == 0:
                 assert _inside(vaddr, memsz, RAM), (elf.name, hex(vaddr))  # .bss only
                 continue
-            region = next(r for r in (BOOT, PFLASH, RAM) if _inside(vaddr, filesz, r))
-            stored = BOOT if region is BOOT else PFLASH  # .data's image lives in flash
+            region = next(r for r in (BOOT, DEVCFG, PFLASH, RAM) if _inside(vaddr, filesz, r))
+            stored = region if region in (BOOT, DEVCFG) else PFLASH  # .data's image: flash
             assert _inside(paddr, filesz, stored, virtual=False), (elf.name, hex(paddr))
             if region is not RAM:
                 assert paddr == vaddr - region[0] + region[1], (elf.name, hex(vaddr))
@@ -212,8 +215,9 @@ def test_hex_physical_addresses_match_elf(images: list[Path]) -> None:
     for elf in images:
         data = _hex_records(elf.with_suffix(".hex"))
         assert all(
-            _inside(a, 1, BOOT, virtual=False) or _inside(a, 1, PFLASH, virtual=False) for a in data
+            any(_inside(a, 1, r, virtual=False) for r in (BOOT, DEVCFG, PFLASH)) for a in data
         ), elf.name
+        assert all(DEVCFG[1] + i in data for i in range(DEVCFG[2])), elf.name  # config words
         stored = {n: size for n, _, size, kind in _sections(elf) if kind != "NOBITS"}
         assert len(data) == sum(stored.values()), (elf.name, stored)
         reset = subprocess.run(
