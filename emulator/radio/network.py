@@ -19,8 +19,13 @@ of the next radio event for engines that prefer to jump from event to event.
 
 MAC (IEEE 802.15.4-2006 §7.5.1.4, unslotted CSMA-CA, non-beacon mode)
 ---------------------------------------------------------------------
-Each node has a FIFO queue; a frame waits while the previous one is in CSMA-CA or waiting for
-its ACK. Per attempt: NB = 0, BE = macMinBE; wait ``U{0 .. 2^BE - 1}`` backoff periods; CCA over
+Each node has a FIFO queue; a frame waits while the previous one is in CSMA-CA, waiting for its
+ACK, or in the interframe spacing (IFS, §7.5.1.3) that follows it: SIFS (12 symbols, 192 µs) if
+the previous MPDU was at most aMaxSIFSFrameSize = 18 B long, else LIFS (40 symbols, 640 µs),
+counted from the end of its ACK, or of the frame itself when no ACK was requested (``send(...,
+ack_request=False)``) or none came (the ACK wait already exceeds LIFS then). The next frame's
+CSMA-CA starts when the IFS is over, as in ns-3's ``m_ifsEvent``.
+Per attempt: NB = 0, BE = macMinBE; wait ``U{0 .. 2^BE - 1}`` backoff periods; CCA over
 8 symbols (busy if any other transmission overlapping the CCA window arrives above
 ``cca_threshold_dbm``, or the node itself is transmitting); busy → NB += 1,
 BE = min(BE + 1, macMaxBE), channel-access failure after macMaxCSMABackoffs + 1 busy CCAs (the
@@ -32,20 +37,46 @@ its last bit; without a decoded ACK it retries, repeating the whole CSMA-CA, at 
 macMaxFrameRetries times. The receiver delivers a frame once (duplicates from lost ACKs are
 counted and rejected by sequence number).
 
-Reception (per transmission, at its last bit)
----------------------------------------------
-Lost if the received power is below the sensitivity, if the receiver itself transmitted during
-the frame (half duplex), with probability PER(SINR) where the interference is the sum of the
-powers of all transmissions overlapping the frame (a conservative "any overlap" collision
-model; the O-QPSK BER formula turns it into bit errors), and, when enabled, by the
-Gilbert-Elliott chain of the link (data frames only). Propagation delay (0.1 µs at 30 m) is
-neglected. A node can receive while it is in backoff; conflicts between its own CSMA-CA and the
-ACKs it must send are not arbitrated (its own transmission makes its CCA busy).
+Reception: one frame at a time per receiver (preamble lock)
+-----------------------------------------------------------
+At the first bit of every 802.15.4 transmission (data or ACK), each other node that is listening
+locks on it if it arrives above the sensitivity and the node is not already locked on a frame
+still on the air. A node does not listen from the instant it decides to transmit (CCA idle, or
+the decision to ACK) to one turnaround after its own last bit (TX-to-RX switch); deciding to
+transmit drops its lock. A receiver decodes only the frame it is locked on; every other frame
+overlapping it is interference to its SINR (a frame that started while the receiver was locked
+elsewhere is lost as ``not_locked``, as ns-3 drops a frame that arrives while it is receiving),
+so two overlapping frames never both reach the same receiver and it never sends two overlapping
+ACKs. Equal start times lock on the transmission scheduled first. Capture by a stronger late
+frame is off by default (``capture_threshold_db = inf``); with a finite threshold, a frame that
+arrives at least that much stronger than the locked one takes the lock over (the first is then
+``not_locked``): a re-synchronisation on a later preamble, which some transceivers do and the
+standard does not require. Interferer bursts (:meth:`RadioNetwork.add_interferer`) are never
+locked on.
+
+A locked frame is then lost if the receiver itself transmitted during it (half duplex), with the
+PER over the whole PPDU (SHR + PHR + PSDU, see :mod:`emulator.radio.phy`) integrated chunk by
+chunk: the interference changes at every start and end of an overlapping transmission, and each
+chunk's bits see the BER of its own SINR, ``PER = 1 - prod (1 - BER_i)^(bits_i)`` (the ns-3
+approach). When enabled, the Gilbert-Elliott chain of the link (data frames only, stepped per
+transmission) and the time-based channel of the network (every frame, ACKs included: lost with
+``ge_time_loss_bad`` if it overlaps a bad period) add burst losses. Propagation delay (0.1 µs at
+30 m) is neglected. A node can receive while it is in backoff; conflicts between its own CSMA-CA
+and the ACKs it must send are not arbitrated (its own transmission makes its CCA busy).
+
+Adding a node from outside
+--------------------------
+Everything a node needs is public: :meth:`RadioNetwork.add_node` (position, power),
+:meth:`RadioNetwork.send` (any 802.15.4 source and destination, with or without ACK request),
+:meth:`RadioNetwork.add_interferer` (non-802.15.4 bursts), :meth:`RadioNetwork.advance` and the
+per-frame :attr:`RadioNetwork.traces`. A frame sent by such a node goes through the same
+CSMA-CA, IFS, lock and SINR rules as every other frame.
 
 Randomness
 ----------
 ``numpy.random.SeedSequence(rng_seed)`` is split into independent streams for backoffs, channel
-losses, interferers and jitter, so enabling one feature does not change the draws of another.
+losses, interferers, jitter and the time-based channel's timeline, so enabling one feature does
+not change the draws of another.
 Same seed, same calls → same trace, bit for bit.
 """
 
@@ -55,10 +86,11 @@ import math
 from collections import deque
 from collections.abc import Sequence
 from heapq import heappop, heappush
+from itertools import pairwise
 
 import numpy as np
 
-from emulator.radio.impairments import GilbertElliott
+from emulator.radio.impairments import GilbertElliott, TimeGilbertElliott
 from emulator.radio.params import RadioParams
 from emulator.radio.phy import (
     ber_oqpsk,
@@ -79,12 +111,14 @@ _EV_ACK_END = 3
 _EV_TIMEOUT = 4
 _EV_DELIVER = 5
 _EV_INTERFERER = 6
+_EV_RX_START = 7
+_EV_IFS_END = 8
 
 _RNG_BATCH = 4096
 # Fixed-step engines compute times as i * step or t + step, which differ by a few ulps: a send
 # up to 1 ns (1/16000 of a symbol) before ``now_s`` is taken as sent at ``now_s``.
 _TIME_EPS_S = 1e-9
-_N_STREAMS = 4  # mac, channel, interferer, jitter
+_N_STREAMS = 5  # mac, channel, interferer, jitter, time-based channel (spawned by index)
 
 
 class _Uniforms:
@@ -109,12 +143,13 @@ class _Uniforms:
 class _Tx:
     """One transmission on the channel (data frame, ACK or interferer burst)."""
 
-    __slots__ = ("src", "t_end", "t_start")
+    __slots__ = ("locked", "src", "t_end", "t_start")
 
     def __init__(self, src: int, t_start: float, t_end: float) -> None:
         self.src = src
         self.t_start = t_start
         self.t_end = t_end
+        self.locked: set[int] = set()  # indices of the nodes whose receiver is locked on it
 
 
 class _Node:
@@ -122,14 +157,17 @@ class _Node:
         "attempt",
         "be",
         "burst_s",
+        "deaf_until",
         "duty_cycle",
         "frame",
+        "ifs_until",
         "index",
         "interferer",
         "name",
         "nb",
         "position_m",
         "queue",
+        "rx_lock",
         "tx_power_dbm",
     )
 
@@ -148,6 +186,9 @@ class _Node:
         self.nb = 0
         self.be = 0
         self.attempt = 0
+        self.deaf_until = -math.inf  # not listening before this time (own TX + turnaround)
+        self.ifs_until = -math.inf  # no CSMA-CA before this time (IFS after the last frame)
+        self.rx_lock: _Tx | None = None  # frame the receiver is locked on
 
 
 class RadioNetwork:
@@ -174,7 +215,9 @@ class RadioNetwork:
     def __init__(self, params: RadioParams, rng_seed: int) -> None:
         self.params = params
         streams = np.random.SeedSequence(rng_seed).spawn(_N_STREAMS)
-        self._u_mac, self._u_chan, self._u_intf, self._u_jit = (_Uniforms(s) for s in streams)
+        self._u_mac, self._u_chan, self._u_intf, self._u_jit, self._u_tge = (
+            _Uniforms(s) for s in streams
+        )
         self._nodes: list[_Node] = []
         self._by_name: dict[str, _Node] = {}
         self._events: list[tuple[float, int, int, int, object]] = []
@@ -194,6 +237,7 @@ class RadioNetwork:
         self._per_cache: dict[tuple[int, int, int], float] = {}
         self._ge: dict[tuple[int, int], GilbertElliott] = {}
         self._ge_on = params.ge_p_good_to_bad > 0.0 or params.ge_loss_good > 0.0
+        self._tge: TimeGilbertElliott | None = None  # created at start (needs the start time)
 
     # ------------------------------------------------------------------ set-up
     def add_node(
@@ -301,7 +345,9 @@ class RadioNetwork:
         pa, pb = self._by_name[a].position_m, self._by_name[b].position_m
         return math.hypot(pa[0] - pb[0], pa[1] - pb[1])
 
-    def send(self, t_s: float, src: str, dst: str, payload: bytes) -> int:
+    def send(
+        self, t_s: float, src: str, dst: str, payload: bytes, *, ack_request: bool = True
+    ) -> int:
         """Queue ``payload`` at the MAC of ``src`` at time ``t_s``, for ``dst``.
 
         Parameters
@@ -312,6 +358,9 @@ class RadioNetwork:
             Names of two different 802.15.4 nodes.
         payload : bytes
             MAC payload, at most ``params.max_payload_bytes``.
+        ack_request : bool
+            Ask for an ACK (default, with retries); ``False`` sends once, without ACK or retry,
+            and the IFS follows the frame itself.
 
         Returns
         -------
@@ -336,7 +385,7 @@ class RadioNetwork:
         psdu = self.params.psdu_bytes(len(payload))
         if not self._started:
             self._start()
-        frame = FrameTrace(len(self._traces), src, dst, len(payload), psdu, t_s)
+        frame = FrameTrace(len(self._traces), src, dst, len(payload), psdu, t_s, bool(ack_request))
         self._traces.append(frame)
         self._payloads.append(bytes(payload))
         self._dst_index.append(d.index)
@@ -409,7 +458,20 @@ class RadioNetwork:
             self._on_timeout,
             self._on_deliver,
             self._on_interferer,
+            self._on_rx_start,
+            self._on_ifs_end,
         )
+        self._sensitivity_dbm = p.sensitivity_dbm
+        self._capture_db = p.capture_threshold_db
+        if p.ge_time_mean_good_s > 0.0:
+            self._tge = TimeGilbertElliott(
+                p.ge_time_mean_good_s,
+                p.ge_time_mean_bad_s,
+                p.ge_time_loss_good,
+                p.ge_time_loss_bad,
+                self._u_tge,
+                t0_s=self._now,
+            )
         n = len(self._nodes)
         self._rx_dbm = [[-math.inf] * n for _ in range(n)]
         self._rx_mw = [[0.0] * n for _ in range(n)]
@@ -428,7 +490,8 @@ class RadioNetwork:
         heappush(self._events, (t, self._seq, kind, node, obj))
 
     # ------------------------------------------------------------------ internals: channel
-    def _register(self, src: int, t_start: float, t_end: float) -> _Tx:
+    def _register(self, src: int, t_start: float, t_end: float, lockable: bool = True) -> _Tx:
+        """Put a transmission on the channel; receivers may lock on it at ``t_start``."""
         tx = _Tx(src, t_start, t_end)
         if t_end - t_start > self._max_dur:
             self._max_dur = t_end - t_start
@@ -437,7 +500,37 @@ class RadioNetwork:
         while txs and txs[0].t_end < horizon:
             txs.popleft()
         txs.append(tx)
+        if self._tge is not None:
+            self._tge.forget_before(horizon)
+        if lockable:
+            self._seq += 1  # = self._push(...), inlined on the per-frame path
+            heappush(self._events, (t_start, self._seq, _EV_RX_START, src, tx))
         return tx
+
+    def _on_rx_start(self, node: _Node, t: float, tx: object) -> None:
+        """First bit of ``tx`` (sent by ``node``): every listening, unlocked node locks on it."""
+        assert isinstance(tx, _Tx)
+        rx_dbm, sens = self._rx_dbm[node.index], self._sensitivity_dbm
+        for other in self._nodes:
+            if other is node or other.interferer or other.deaf_until > t:
+                continue
+            p_dbm = rx_dbm[other.index]
+            if p_dbm < sens:
+                continue
+            cur = other.rx_lock
+            if cur is not None and cur.t_end > t:
+                if p_dbm - self._rx_dbm[cur.src][other.index] < self._capture_db:
+                    continue  # busy with an earlier frame: this one is interference
+                cur.locked.discard(other.index)  # captured by the stronger late frame
+            other.rx_lock = tx
+            tx.locked.add(other.index)
+
+    def _stop_listening(self, node: _Node, until_t: float) -> None:
+        """``node`` decided to transmit: deaf until ``until_t``, its current lock dropped."""
+        node.deaf_until = until_t
+        if node.rx_lock is not None:
+            node.rx_lock.locked.discard(node.index)
+            node.rx_lock = None
 
     # Overlap scans: the transmissions with ``t_start < b`` and ``t_end > a`` are found by walking
     # the registered ones from the latest back to ``t_start < a - max duration - turnaround``
@@ -457,17 +550,18 @@ class RadioNetwork:
     def _receive(self, tx: _Tx, dst: int, psdu_bytes: int, data: bool) -> str:
         """Outcome (one of RX_OUTCOMES) of ``tx`` at ``dst``; draws the random losses."""
         src = tx.src
+        a, b = tx.t_start, tx.t_end
         u_per = self._u_chan()
         burst_lost = False
         if data and self._ge_on:
             burst_lost = self._ge_link(src, dst).step(self._u_chan(), self._u_chan())
-        if self._rx_dbm[src][dst] < self.params.sensitivity_dbm:
+        if self._tge is not None:
+            burst_lost = self._tge.frame_lost(a, b, self._u_chan()) or burst_lost
+        if self._rx_dbm[src][dst] < self._sensitivity_dbm:
             return "below_sensitivity"
-        # The transmissions overlapping tx, latest first (the summation order of interference).
-        interference = 0.0
-        a, b = tx.t_start, tx.t_end
+        # The transmissions overlapping tx, latest first.
+        overlapping: list[_Tx] = []
         stop = a - self._max_dur - self._turnaround_s
-        rx = self._rx_mw
         for other in reversed(self._txs):
             if other.t_start < stop:
                 break
@@ -475,24 +569,47 @@ class RadioNetwork:
                 continue
             if other.src == dst:
                 return "half_duplex"
-            interference += rx[other.src][dst]
-        if interference == 0.0:
+            overlapping.append(other)
+        if dst not in tx.locked:
+            return "not_locked"
+        if not overlapping:
             key = (src, dst, psdu_bytes)
             per = self._per_cache.get(key)
             if per is None:
-                per = self._per(self._rx_mw[src][dst], 0.0, psdu_bytes)
+                sinr = self._rx_mw[src][dst] / self._noise_mw
+                ppdu_bytes = self.params.shr_phr_bytes + psdu_bytes
+                per = float(packet_error_rate(ber_oqpsk(sinr, self.params), ppdu_bytes))
                 self._per_cache[key] = per
         else:
-            per = self._per(self._rx_mw[src][dst], interference, psdu_bytes)
+            per = self._per_chunked(tx, dst, overlapping)
         if u_per < per:
             return "bit_errors"
         if burst_lost:
             return "burst_loss"
         return "ok"
 
-    def _per(self, signal_mw: float, interference_mw: float, psdu_bytes: int) -> float:
-        sinr = signal_mw / (self._noise_mw + interference_mw)
-        return float(packet_error_rate(ber_oqpsk(sinr, self.params), psdu_bytes))
+    def _per_chunked(self, tx: _Tx, dst: int, overlapping: list[_Tx]) -> float:
+        """PER of ``tx`` at ``dst`` over its PPDU, the interference constant within each chunk.
+
+        The chunks are the pieces of ``[t_start, t_end]`` between the starts and ends of the
+        overlapping transmissions; chunk ``i`` carries ``bit_rate * duration_i`` bits at
+        ``SINR_i = S / (N + sum of the powers on the air during it)``.
+        """
+        a, b = tx.t_start, tx.t_end
+        cuts = {a, b}
+        for o in overlapping:
+            if a < o.t_start < b:
+                cuts.add(o.t_start)
+            if a < o.t_end < b:
+                cuts.add(o.t_end)
+        rx = self._rx_mw
+        sinr, bits = [], []
+        for lo, hi in pairwise(sorted(cuts)):
+            i_mw = sum(rx[o.src][dst] for o in overlapping if o.t_start < hi and o.t_end > lo)
+            sinr.append(rx[tx.src][dst] / (self._noise_mw + i_mw))
+            bits.append((hi - lo) * self.params.bit_rate_bps)
+        ber = ber_oqpsk(np.array(sinr), self.params)
+        return float(-np.expm1(np.dot(np.array(bits), np.log1p(-ber))))
 
     def _ge_link(self, src: int, dst: int) -> GilbertElliott:
         ge = self._ge.get((src, dst))
@@ -509,6 +626,13 @@ class RadioNetwork:
     def _on_enqueue(self, node: _Node, t: float, frame: object) -> None:
         assert isinstance(frame, FrameTrace)
         node.queue.append(frame)
+        if node.frame is None:
+            if t >= node.ifs_until:
+                self._next_frame(node, t)
+            elif len(node.queue) == 1:  # first frame waiting for the IFS: wake it at its end
+                self._push(node.ifs_until, _EV_IFS_END, node.index, None)
+
+    def _on_ifs_end(self, node: _Node, t: float, _: object) -> None:
         if node.frame is None:
             self._next_frame(node, t)
 
@@ -561,6 +685,7 @@ class RadioNetwork:
                 frame.psdu_bytes
             )
         tx = self._register(node.index, t_start, t_start + airtime)
+        self._stop_listening(node, tx.t_end + self._turnaround_s)
         frame.t_tx_start_s.append(t_start)
         self._seq += 1  # = self._push(...), inlined on the per-frame path
         heappush(self._events, (tx.t_end, self._seq, _EV_TX_END, node.index, tx))
@@ -573,6 +698,13 @@ class RadioNetwork:
         outcome = self._receive(tx, dst, frame.psdu_bytes, data=True)
         frame.t_tx_end_s.append(t)
         frame.rx_outcome.append(outcome)
+        if not frame.ack_request:
+            if outcome == "ok":
+                self._deliver(frame, t)
+            frame.ack_outcome.append("not_requested")
+            frame.mac_status = "sent"
+            self._finish(node, t)
+            return
         deadline = t + self._ack_wait_s
         if outcome != "ok":
             frame.ack_outcome.append("no_ack")
@@ -581,6 +713,7 @@ class RadioNetwork:
         self._deliver(frame, t)
         ack_start = t + self._turnaround_s
         ack = self._register(dst, ack_start, ack_start + self._ack_airtime_s)
+        self._stop_listening(self._nodes[dst], ack.t_end + self._turnaround_s)
         if ack.t_end <= deadline:
             self._seq += 1  # = self._push(...), inlined on the per-frame path
             heappush(self._events, (ack.t_end, self._seq, _EV_ACK_END, node.index, ack))
@@ -615,6 +748,18 @@ class RadioNetwork:
         assert frame is not None
         frame.t_done_s = t
         node.frame = None
+        if frame.t_tx_end_s:
+            # IFS after the last frame of the exchange on the air: the ACK (ends now) if one
+            # was received, else the data frame itself.
+            last_end = t if frame.mac_status == "acked" else frame.t_tx_end_s[-1]
+            ifs_until = last_end + self.params.ifs_s(frame.psdu_bytes)
+            if ifs_until > t:
+                # An IFS-end event exists exactly while a frame waits (pushed here or by the
+                # first enqueue during the IFS): no event per frame on an idle queue.
+                node.ifs_until = ifs_until
+                if node.queue:
+                    self._push(ifs_until, _EV_IFS_END, node.index, None)
+                return
         self._next_frame(node, t)
 
     def _deliver(self, frame: FrameTrace, t: float) -> None:
@@ -643,7 +788,7 @@ class RadioNetwork:
         t = self._now
         if self._u_intf() < node.duty_cycle:  # stationary start: inside a burst
             residual = self._u_intf() * node.burst_s
-            self._register(node.index, t, t + residual)
+            self._register(node.index, t, t + residual, lockable=False)
             t_next = t + residual + self._exp_gap(node)
         else:
             t_next = t + self._exp_gap(node)
@@ -653,5 +798,5 @@ class RadioNetwork:
         return -self._gap_mean_s(node) * math.log1p(-self._u_intf())
 
     def _on_interferer(self, node: _Node, t: float, _: object) -> None:
-        self._register(node.index, t, t + node.burst_s)
+        self._register(node.index, t, t + node.burst_s, lockable=False)
         self._push(t + node.burst_s + self._exp_gap(node), _EV_INTERFERER, node.index, None)

@@ -11,18 +11,21 @@ The thesis (§3.2.11) simulated its networks with TrueTime 2.0, whose 802.15.4 M
 ``macMinBE = 0``: the first clear-channel assessment (CCA) happens without any random backoff,
 whereas IEEE 802.15.4-2006 starts every CSMA-CA with ``BE = macMinBE = 3`` (a uniform wait of 0 to
 7 backoff periods of 320 µs). :meth:`RadioParams.truetime_compatible` returns the parameter set
-with TrueTime's ``macMinBE``; the default stays the standard 3/5/4. Other TrueTime 2.0 behaviours
+with TrueTime's ``macMinBE`` and TrueTime's padding of every PSDU to 30 B (thesis §3.2.11); the
+default stays the standard: 3/5/4 and no padding. Other TrueTime 2.0 behaviours
 that this model does **not** copy (documented, not emulated): its CCA looks back 12 symbols
 (SIFS) instead of sensing for 8 symbols, it transmits without turnaround, it does not put the ACK
 frame on the air (the sender learns the outcome at the end of its own frame), a retry after an
 ACK timeout has no new backoff, its busy-channel backoff is drawn from ``[0, 2^BE]`` (one more
 value than the standard ``[0, 2^BE - 1]``), and its bit errors use a BPSK/Gaussian approximation
-with an "error coding threshold" instead of the O-QPSK formula of the standard.
+with an "error coding threshold" instead of the O-QPSK formula of the standard. Both profiles
+keep the standard's interframe spacing (LIFS/SIFS) and the receiver's preamble lock.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -49,7 +52,11 @@ _INT_FIELDS = frozenset(
         "mac_max_be",
         "mac_max_csma_backoffs",
         "truetime_mac_min_be",
+        "lifs_symbols",
+        "sifs_symbols",
+        "max_sifs_frame_bytes",
         "min_frame_bytes",
+        "truetime_min_frame_bytes",
         "packet_bytes",
     }
 )
@@ -78,10 +85,16 @@ class RadioParams:
         macMaxFrameRetries, macMinBE, macMaxBE, macMaxCSMABackoffs.
     truetime_mac_min_be : int
         TrueTime 2.0's hard-coded macMinBE (see :meth:`truetime_compatible`).
-    min_frame_bytes, packet_bytes : int
-        TrueTime minimum frame size (PSDU padding) and the thesis's packet size.
+    lifs_symbols, sifs_symbols, max_sifs_frame_bytes : int
+        macMinLIFSPeriod, macMinSIFSPeriod and aMaxSIFSFrameSize (see :meth:`ifs_s`).
+    min_frame_bytes, truetime_min_frame_bytes, packet_bytes : int
+        Minimum PSDU (padding; 0 in the standard profile), TrueTime's 30 B minimum (used by
+        :meth:`truetime_compatible`) and the thesis's packet size.
     tx_power_dbm, sensitivity_dbm, cca_threshold_dbm : float
         Transmit power, receiver threshold, energy-detection CCA threshold.
+    capture_threshold_db : float
+        A frame arriving while the receiver is locked on another replaces it when it is at least
+        this much stronger; ``inf`` (default) disables capture.
     path_loss_exponent, reference_distance_m, reference_loss_db, distance_offset_m : float
         Log-distance path loss ``PL0 + 10 n log10((d + d_off) / d0)``.
     thermal_noise_dbm_hz, bandwidth_hz, noise_figure_db : float
@@ -90,6 +103,9 @@ class RadioParams:
         The factor 20 of the O-QPSK BER formula (IEEE 802.15.4-2006 Annex E.4.1.8).
     ge_p_good_to_bad, ge_p_bad_to_good, ge_loss_good, ge_loss_bad : float
         Gilbert-Elliott burst loss (per data transmission); ``ge_p_good_to_bad = 0`` disables it.
+    ge_time_mean_good_s, ge_time_mean_bad_s, ge_time_loss_good, ge_time_loss_bad : float
+        Time-based Gilbert-Elliott channel (one state per network, every frame on the air);
+        ``ge_time_mean_good_s = 0`` disables it.
     jitter_max_s : float
         Added receive-side delay, uniform on ``[0, jitter_max_s]``.
     sources, units : Mapping[str, str]
@@ -111,11 +127,16 @@ class RadioParams:
     mac_max_be: int
     mac_max_csma_backoffs: int
     truetime_mac_min_be: int
+    lifs_symbols: int
+    sifs_symbols: int
+    max_sifs_frame_bytes: int
     min_frame_bytes: int
+    truetime_min_frame_bytes: int
     packet_bytes: int
     tx_power_dbm: float
     sensitivity_dbm: float
     cca_threshold_dbm: float
+    capture_threshold_db: float
     path_loss_exponent: float
     reference_distance_m: float
     reference_loss_db: float
@@ -128,6 +149,10 @@ class RadioParams:
     ge_p_bad_to_good: float
     ge_loss_good: float
     ge_loss_bad: float
+    ge_time_mean_good_s: float
+    ge_time_mean_bad_s: float
+    ge_time_loss_good: float
+    ge_time_loss_bad: float
     jitter_max_s: float
     sources: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
     units: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
@@ -137,11 +162,26 @@ class RadioParams:
             raise ValueError("need 0 <= mac_min_be <= mac_max_be")
         if self.max_frame_retries < 0 or self.mac_max_csma_backoffs < 0:
             raise ValueError("retry and backoff limits must be >= 0")
-        for name in ("ge_p_good_to_bad", "ge_p_bad_to_good", "ge_loss_good", "ge_loss_bad"):
+        for name in (
+            "ge_p_good_to_bad",
+            "ge_p_bad_to_good",
+            "ge_loss_good",
+            "ge_loss_bad",
+            "ge_time_loss_good",
+            "ge_time_loss_bad",
+        ):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must be a probability")
         if self.jitter_max_s < 0.0:
             raise ValueError("jitter_max_s must be >= 0")
+        if not (self.ge_time_mean_good_s >= 0.0 and self.ge_time_mean_bad_s >= 0.0):
+            raise ValueError("ge_time_mean_good_s and ge_time_mean_bad_s must be >= 0")
+        if self.ge_time_mean_good_s > 0.0 and not 0.0 < self.ge_time_mean_bad_s < math.inf:
+            raise ValueError("the time-based channel needs 0 < ge_time_mean_bad_s < inf")
+        if not self.capture_threshold_db >= 0.0:
+            raise ValueError("capture_threshold_db must be >= 0 (inf disables capture)")
+        if min(self.lifs_symbols, self.sifs_symbols, self.max_sifs_frame_bytes) < 0:
+            raise ValueError("interframe spacings and aMaxSIFSFrameSize must be >= 0")
         if self.bit_rate_bps <= 0.0 or self.symbol_s <= 0.0:
             raise ValueError("bit rate and symbol time must be > 0")
 
@@ -180,6 +220,40 @@ class RadioParams:
     def ack_psdu_bytes(self) -> int:
         """PSDU length of an ACK (its MPDU), the bytes exposed to bit errors."""
         return self.ack_frame_bytes - self.shr_phr_bytes
+
+    @cached_property
+    def lifs_s(self) -> float:
+        """macMinLIFSPeriod in seconds (40 symbols = 640 µs)."""
+        return self.lifs_symbols * self.symbol_s
+
+    @cached_property
+    def sifs_s(self) -> float:
+        """macMinSIFSPeriod in seconds (12 symbols = 192 µs)."""
+        return self.sifs_symbols * self.symbol_s
+
+    def ifs_s(self, psdu_bytes: int) -> float:
+        """Interframe spacing after a frame whose MPDU (= PSDU) is ``psdu_bytes`` long.
+
+        IEEE 802.15.4-2006 §7.5.1.3: SIFS if the MPDU is at most aMaxSIFSFrameSize (18 B), LIFS
+        otherwise; the spacing follows the ACK when one was requested, else the frame itself.
+
+        Parameters
+        ----------
+        psdu_bytes : int
+            PSDU length of the data frame, bytes.
+
+        Returns
+        -------
+        float
+            :attr:`sifs_s` or :attr:`lifs_s`, s.
+
+        Examples
+        --------
+        >>> p = load_radio_params()
+        >>> round(p.ifs_s(18) * 1e6), round(p.ifs_s(19) * 1e6)
+        (192, 640)
+        """
+        return self.sifs_s if psdu_bytes <= self.max_sifs_frame_bytes else self.lifs_s
 
     @cached_property
     def max_payload_bytes(self) -> int:
@@ -229,6 +303,8 @@ class RadioParams:
         >>> p = load_radio_params()
         >>> round(p.frame_airtime_s(p.psdu_bytes(30)) * 1e3, 3)  # 30 B MAVLink payload, ms
         1.504
+        >>> p.psdu_bytes(5), p.truetime_compatible().psdu_bytes(5)  # padding: TrueTime only
+        (16, 30)
         """
         return (self.shr_phr_bytes + psdu_bytes) * self.byte_s
 
@@ -257,15 +333,27 @@ class RadioParams:
         Examples
         --------
         >>> p = load_radio_params()
-        >>> p.replace(mac_min_be=0).mac_min_be, p.replace(mac_min_be=0) == p.truetime_compatible()
+        >>> tt = p.replace(mac_min_be=0, min_frame_bytes=30)
+        >>> tt.mac_min_be, tt == p.truetime_compatible()
         (0, True)
         """
         fixed = {k: int(v) if k in _INT_FIELDS else float(v) for k, v in changes.items()}
         return dataclasses.replace(self, **fixed)
 
     def truetime_compatible(self) -> RadioParams:
-        """Copy with TrueTime 2.0's hard-coded ``macMinBE`` (no backoff before the first CCA)."""
-        return dataclasses.replace(self, mac_min_be=self.truetime_mac_min_be)
+        """Copy with TrueTime 2.0's ``macMinBE`` (no backoff before the first CCA) and padding.
+
+        Returns
+        -------
+        RadioParams
+            ``mac_min_be = truetime_mac_min_be`` (0) and ``min_frame_bytes =
+            truetime_min_frame_bytes`` (30 B, thesis §3.2.11); everything else unchanged.
+        """
+        return dataclasses.replace(
+            self,
+            mac_min_be=self.truetime_mac_min_be,
+            min_frame_bytes=self.truetime_min_frame_bytes,
+        )
 
 
 def load_radio_params(path: Path | None = None, **overrides: float | int) -> RadioParams:

@@ -11,7 +11,10 @@ All functions accept numpy arrays (vectorised) as well as scalars.
 
   (the symbol error rate of non-coherent 16-ary orthogonal signalling at Es/N0 = 20 SINR,
   times 8/15 to turn 4-bit symbol errors into bit errors).
-- PER over the PSDU: ``1 - (1 - BER)^(8 N)``.
+- PER over the whole PPDU (SHR + PHR + PSDU): ``1 - (1 - BER)^(8 (6 + N))``. The receiver must
+  detect the preamble, the SFD and the length byte before it can decode the PSDU (IEEE
+  802.15.4-2006 §6.3; ns-3 LR-WPAN integrates its PER over the whole PPDU too), so those 6 bytes
+  are exposed to the same bit errors as the PSDU.
 """
 
 from __future__ import annotations
@@ -204,15 +207,15 @@ def ber_oqpsk(sinr: ArrayLike, params: RadioParams) -> NDArray[np.float64]:
     return np.clip(ber, 0.0, 0.5)
 
 
-def packet_error_rate(ber: ArrayLike, psdu_bytes: ArrayLike) -> NDArray[np.float64]:
-    """``1 - (1 - BER)^(8 N)`` for independent bit errors over ``N`` PSDU bytes.
+def packet_error_rate(ber: ArrayLike, n_bytes: ArrayLike) -> NDArray[np.float64]:
+    """``1 - (1 - BER)^(8 n)`` for independent bit errors over ``n`` bytes.
 
     Parameters
     ----------
     ber : array_like
         Bit error rate in ``[0, 1)``.
-    psdu_bytes : array_like
-        PSDU length ``N``, bytes.
+    n_bytes : array_like
+        Bytes exposed to bit errors (a PPDU: ``shr_phr_bytes`` + PSDU, see :func:`link_per`).
 
     Returns
     -------
@@ -225,7 +228,7 @@ def packet_error_rate(ber: ArrayLike, psdu_bytes: ArrayLike) -> NDArray[np.float
     0.99609375
     """
     b = np.asarray(ber, dtype=float)
-    n_bits = _BITS_PER_BYTE * np.asarray(psdu_bytes, dtype=float)
+    n_bits = _BITS_PER_BYTE * np.asarray(n_bytes, dtype=float)
     return -np.expm1(n_bits * np.log1p(-b))
 
 
@@ -237,12 +240,15 @@ def link_per(
 ) -> NDArray[np.float64]:
     """PER of a frame at ``distance_m``: 1 below the sensitivity, else from the SINR.
 
+    The bit errors are counted over the whole PPDU (``shr_phr_bytes + psdu_bytes``, see the
+    module docstring), with a constant interference over the frame.
+
     Parameters
     ----------
     distance_m : array_like
         Distance, m.
     psdu_bytes : int
-        PSDU length, bytes.
+        PSDU length, bytes (the PHY header is added here).
     params : RadioParams
         Link budget and BER parameters.
     interference_mw : array_like, optional
@@ -256,7 +262,7 @@ def link_per(
     p_rx = rx_power_dbm(distance_m, params)
     noise_mw = dbm_to_mw(noise_floor_dbm(params)) + np.asarray(interference_mw, dtype=float)
     sinr = dbm_to_mw(p_rx) / noise_mw
-    per = packet_error_rate(ber_oqpsk(sinr, params), psdu_bytes)
+    per = packet_error_rate(ber_oqpsk(sinr, params), params.shr_phr_bytes + psdu_bytes)
     return np.where(p_rx < params.sensitivity_dbm, 1.0, per)
 
 

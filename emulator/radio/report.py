@@ -51,7 +51,9 @@ def stream_delays(
         ``delivered_by_end_fraction`` (frames still queued at the end count as not delivered),
         ``delay_mean_s``, ``delay_p99_s``, ``delay_max_s``,
         ``last_frame_delay_s`` (grows with time when the MAC cannot keep up) and
-        ``service_min_s`` (CCA + turnaround + airtime + ACK exchange, no backoff).
+        ``service_min_s`` (CCA + turnaround + airtime + ACK exchange, no backoff) and ``ifs_s``
+        (the LIFS or SIFS after the ACK, before the next frame's CSMA-CA: a saturated queue
+        needs at least ``service_min_s + ifs_s`` per frame).
     """
     net = RadioNetwork(params, rng_seed=seed)
     net.add_node("src", 0.0)
@@ -81,6 +83,7 @@ def stream_delays(
         "delay_max_s": float(delay.max()),
         "last_frame_delay_s": float(delay[-1]),
         "service_min_s": service_min,
+        "ifs_s": params.ifs_s(psdu),
     }
 
 

@@ -25,12 +25,14 @@ __all__ = [
     "trace_to_csv",
 ]
 
-#: Outcome of one transmission at the receiver.
-RX_OUTCOMES = ("ok", "below_sensitivity", "half_duplex", "bit_errors", "burst_loss")
-#: Outcome of one attempt at the sender.
-ACK_OUTCOMES = ("acked", "no_ack", "ack_lost")
-#: Final MAC status of a frame.
-MAC_STATUSES = ("pending", "acked", "no_ack", "channel_access_failure")
+#: Outcome of one transmission at the receiver. ``not_locked``: the receiver was locked on
+#: another frame when this one began (or lost its lock to a stronger late frame, if capture is
+#: enabled), so this one was only interference.
+RX_OUTCOMES = ("ok", "below_sensitivity", "half_duplex", "not_locked", "bit_errors", "burst_loss")
+#: Outcome of one attempt at the sender (``not_requested``: a frame sent without ACK request).
+ACK_OUTCOMES = ("acked", "no_ack", "ack_lost", "not_requested")
+#: Final MAC status of a frame (``sent``: transmitted once without ACK request).
+MAC_STATUSES = ("pending", "acked", "no_ack", "channel_access_failure", "sent")
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,8 +69,11 @@ class FrameTrace:
     payload_bytes, psdu_bytes : int
     t_enqueue_s : float
         Time :meth:`RadioNetwork.send` queued it.
+    ack_request : bool
+        Whether the frame asks for an ACK (and is retried without one).
     t_mac_start_s : float
-        Time it left the queue and CSMA-CA started (``nan`` while queued).
+        Time it left the queue and CSMA-CA started (``nan`` while queued): at the earliest one
+        interframe spacing after the previous frame's exchange.
     backoff_units, backoff_exponents : list[int]
         Every random backoff drawn (in aUnitBackoffPeriod) and the BE it was drawn with.
     t_cca_s, cca_busy : list
@@ -79,7 +84,8 @@ class FrameTrace:
     mac_status : str
         One of :data:`MAC_STATUSES`.
     t_done_s : float
-        Time the MAC released the frame (ACK received, last timeout, or access failure).
+        Time the MAC released the frame (ACK received, last timeout, access failure, or the
+        end of a frame sent without ACK request); the next frame waits the IFS after it.
     t_delivery_s : float
         Time of delivery at the destination (``nan`` if never delivered).
     n_duplicates : int
@@ -92,6 +98,7 @@ class FrameTrace:
     payload_bytes: int
     psdu_bytes: int
     t_enqueue_s: float
+    ack_request: bool = True
     t_mac_start_s: float = math.nan
     backoff_units: list[int] = field(default_factory=list)
     backoff_exponents: list[int] = field(default_factory=list)
@@ -130,6 +137,7 @@ TRACE_DTYPE = np.dtype(
         ("payload_bytes", "i4"),
         ("psdu_bytes", "i4"),
         ("t_enqueue_s", "f8"),
+        ("ack_request", "?"),
         ("t_mac_start_s", "f8"),
         ("t_first_tx_s", "f8"),
         ("t_last_tx_end_s", "f8"),
@@ -178,6 +186,7 @@ def trace_to_array(traces: Sequence[FrameTrace]) -> np.ndarray:
             tr.payload_bytes,
             tr.psdu_bytes,
             tr.t_enqueue_s,
+            tr.ack_request,
             tr.t_mac_start_s,
             tr.t_tx_start_s[0] if tr.t_tx_start_s else math.nan,
             tr.t_tx_end_s[-1] if tr.t_tx_end_s else math.nan,

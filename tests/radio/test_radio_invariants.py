@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 from hypothesis import given, settings
@@ -16,7 +17,13 @@ positions = st.lists(
     st.tuples(st.floats(-40, 40), st.floats(-40, 40)), min_size=2, max_size=4, unique=True
 )
 sends = st.lists(
-    st.tuples(st.floats(0.0, 0.2), st.integers(0, 3), st.integers(0, 3), st.integers(0, 116)),
+    st.tuples(
+        st.floats(0.0, 0.2),
+        st.integers(0, 3),
+        st.integers(0, 3),
+        st.integers(0, 116),
+        st.booleans(),
+    ),
     min_size=1,
     max_size=40,
 )
@@ -32,7 +39,7 @@ sends = st.lists(
 )
 def test_every_frame_terminates_consistently(
     pos: list[tuple[float, float]],
-    frames: list[tuple[float, int, int, int]],
+    frames: list[tuple[float, int, int, int, bool]],
     seed: int,
     min_be: int,
     interferer: bool,
@@ -44,10 +51,10 @@ def test_every_frame_terminates_consistently(
         net.add_interferer("intf", (0.0, 0.0), duty_cycle=0.3, burst_s=1e-3)
     names = [f"n{i}" for i in range(len(pos))]
     sent = []
-    for t, s, d, size in sorted(frames):
+    for t, s, d, size, ack in sorted(frames):
         src, dst = names[s % len(names)], names[d % len(names)]
         if src != dst:
-            sent.append(net.send(t, src, dst, bytes(size)))
+            sent.append(net.send(t, src, dst, bytes(size), ack_request=ack))
     out = []
     t = 0.0
     while t < 2.0:  # far beyond the worst case of 40 frames x 4 attempts
@@ -74,9 +81,33 @@ def test_every_frame_terminates_consistently(
             assert tr.n_duplicates == tr.rx_outcome.count("ok") - 1
         if tr.mac_status == "acked":
             assert tr.ack_outcome[-1] == "acked" and tr.ack_outcome.count("acked") == 1
+        if not tr.ack_request:
+            assert tr.n_attempts <= 1 and tr.mac_status in ("sent", "channel_access_failure")
+            assert tr.ack_outcome in ([], ["not_requested"])
         if tr.mac_status == "channel_access_failure":
             assert tr.cca_busy[-(P.mac_max_csma_backoffs + 1) :] == [True] * (
                 P.mac_max_csma_backoffs + 1
             )
         for start, end in zip(tr.t_tx_start_s, tr.t_tx_end_s, strict=True):
             assert math.isclose(end - start, P.frame_airtime_s(tr.psdu_bytes), abs_tol=1e-12)
+    # One frame at a time per receiver: no two frames decoded by the same node overlap in time.
+    by_dst: dict[str, list[tuple[float, float]]] = {}
+    for fid in sent:
+        tr = net.traces[fid]
+        for k, outcome in enumerate(tr.rx_outcome):
+            if outcome == "ok":
+                by_dst.setdefault(tr.dst, []).append((tr.t_tx_start_s[k], tr.t_tx_end_s[k]))
+    for spans in by_dst.values():
+        spans.sort()
+        assert all(a[1] <= b[0] for a, b in itertools.pairwise(spans))
+    # Interframe spacing: a node's next CSMA-CA starts no earlier than one IFS after the end of
+    # the previous exchange on the air (ACK if acked, else its last frame).
+    by_src: dict[str, list[int]] = {}
+    for fid in sent:
+        by_src.setdefault(net.traces[fid].src, []).append(fid)
+    for fids in by_src.values():
+        trs = sorted((net.traces[f] for f in fids), key=lambda tr: tr.t_mac_start_s)
+        for prev, cur in itertools.pairwise(trs):
+            if prev.t_tx_end_s:
+                end = prev.t_done_s if prev.mac_status == "acked" else prev.t_tx_end_s[-1]
+                assert cur.t_mac_start_s >= end + P.ifs_s(prev.psdu_bytes) - 1e-12

@@ -26,13 +26,15 @@ def _pair(params: RadioParams = P, distance_m: float = NEAR_M, seed: int = 0) ->
     return net
 
 
+@pytest.mark.parametrize("truetime", [False, True])
 @pytest.mark.parametrize("payload", [1, 19, 30, 116])
-def test_delivery_time_is_tx_start_plus_airtime(payload: int) -> None:
-    net = _pair()
+def test_delivery_time_is_tx_start_plus_airtime(payload: int, truetime: bool) -> None:
+    net = _pair(P.truetime_compatible() if truetime else P)
     fid = net.send(0.0, "a", "b", bytes(range(payload)))
     (d,) = net.advance(0.05)
     tr = net.traces[fid]
-    psdu = max(11 + payload, 30)
+    # 11 B MHR + MFR; TrueTime's profile pads the PSDU to 30 B (thesis §3.2.11), the standard not.
+    psdu = max(11 + payload, 30) if truetime else 11 + payload
     assert tr.psdu_bytes == psdu
     assert d.payload == bytes(range(payload)) and d.frame_id == fid and d.dst == "b"
     # Closed form: (6 + N) * 8 / 250 kbit/s from the first bit to the last bit.
@@ -128,14 +130,17 @@ def test_queue_is_fifo_and_waits_for_previous_frame() -> None:
     assert [d.payload[0] for d in out] == list(range(50))
     trs = net.traces
     for prev, cur in itertools.pairwise(trs):
-        assert cur.t_mac_start_s == pytest.approx(max(cur.t_enqueue_s, prev.t_done_s), abs=0)
+        # The next CSMA-CA starts one LIFS (640 µs; 117 B > aMaxSIFSFrameSize) after the ACK.
+        assert prev.mac_status == "acked"
+        assert cur.t_mac_start_s == max(cur.t_enqueue_s, prev.t_done_s + 640e-6)
     assert all(a.t_s <= b.t_s for a, b in itertools.pairwise(out))
 
 
-def test_capture_and_collision_of_simultaneous_senders() -> None:
+def test_simultaneous_senders_receiver_locks_on_one() -> None:
     # macMinBE = 0: two frames queued at the same instant have their CCAs in the same window, see
-    # an idle channel and transmit together. The near sender (2 m) captures the receiver; the far
-    # one (25 m, 50 dB weaker) is lost to bit errors and retried, then delivered.
+    # an idle channel and transmit together. The receiver locks on the one scheduled first (near,
+    # 2 m); the far one (25 m, 50 dB weaker) is only interference to it, is not ACKed, and is
+    # retried, then delivered.
     net = RadioNetwork(P.truetime_compatible(), rng_seed=1)
     net.add_node("rx", 0.0)
     net.add_node("near", 2.0)
@@ -146,8 +151,33 @@ def test_capture_and_collision_of_simultaneous_senders() -> None:
     near, far = net.traces[f_near], net.traces[f_far]
     assert near.t_tx_start_s[0] == far.t_tx_start_s[0]
     assert near.rx_outcome[0] == "ok"
-    assert far.rx_outcome[0] == "bit_errors" and far.ack_outcome[0] == "no_ack"
+    assert far.rx_outcome[0] == "not_locked" and far.ack_outcome[0] == "no_ack"
     assert far.delivered and far.n_attempts >= 2
+
+
+@pytest.mark.parametrize(("capture_db", "near_ok"), [(math.inf, False), (10.0, True)])
+def test_stronger_late_frame_captures_only_when_enabled(capture_db: float, near_ok: bool) -> None:
+    # The far sender (25 m) starts 100 µs before the near one (2 m, 50 dB stronger at rx): its
+    # CCA ends before the far frame is on the air. Without capture the receiver stays locked on
+    # the far frame, which drowns at SINR -50 dB (PER 1), and the near frame is not received:
+    # both lost. With a 10 dB capture threshold the near frame takes the lock over and is
+    # received; the far one is then not locked.
+    p = P.replace(mac_min_be=0, max_frame_retries=0, capture_threshold_db=capture_db)
+    net = RadioNetwork(p, rng_seed=1)
+    net.add_node("rx", 0.0)
+    net.add_node("near", 2.0)
+    net.add_node("far", 25.0)
+    f_far = net.send(0.0, "far", "rx", b"\x02" * 30)
+    f_near = net.send(100e-6, "near", "rx", b"\x01" * 30)
+    net.advance(0.1)
+    near, far = net.traces[f_near], net.traces[f_far]
+    assert near.t_tx_start_s[0] - far.t_tx_start_s[0] == pytest.approx(100e-6, abs=1e-12)
+    if near_ok:
+        assert near.rx_outcome == ["ok"] and near.mac_status == "acked"
+        assert far.rx_outcome == ["not_locked"]
+    else:
+        assert near.rx_outcome == ["not_locked"] and far.rx_outcome == ["bit_errors"]
+    assert far.mac_status == "no_ack"
 
 
 def test_first_attempt_collision_probability_is_one_in_2_to_minbe() -> None:
@@ -235,23 +265,28 @@ def test_send_rounding_tolerance_for_fixed_step_engines() -> None:
 def test_thesis_packet_stream_outruns_a_standard_mac() -> None:
     # Thesis §3.2.11: 126 B packets every T_s / r_p = 5 ms. Even without any backoff
     # (TrueTime's macMinBE = 0) one frame occupies the MAC for CCA 128 µs + turnaround 192 µs +
-    # airtime 4.224 ms + turnaround 192 µs + ACK 352 µs = 5.088 ms > 5 ms, so frame k waits
-    # k * 88 µs longer than frame 0: the queue grows without bound (closed form, no randomness).
+    # airtime 4.224 ms + turnaround 192 µs + ACK 352 µs = 5.088 ms, then LIFS 640 µs before the
+    # next CSMA-CA: 5.728 ms > 5 ms, so frame k waits k * 728 µs longer than frame 0: the queue
+    # grows without bound (closed form, no randomness).
     p = P.truetime_compatible()
-    assert stream_delays(p, payload_bytes=115, duration_s=0.1)["service_min_s"] == pytest.approx(
-        5.088e-3, abs=1e-12
-    )
+    stream = stream_delays(p, payload_bytes=115, duration_s=0.1)
+    assert stream["service_min_s"] == pytest.approx(5.088e-3, abs=1e-12)
+    assert stream["ifs_s"] == pytest.approx(640e-6, abs=1e-12)
     net = _pair(p)
     n = 200
     for k in range(n):
         net.send(k * 5e-3, "a", "b", bytes(p.packet_bytes - p.mac_overhead_bytes))
-    net.advance(n * 5.088e-3 + 0.01)
+    net.advance(n * 5.728e-3 + 0.01)
     delays = net.trace_array()["delay_s"]
-    # Delivery = end of the data frame; the ACK exchange (544 µs) follows it.
-    expected = 320e-6 + 4.224e-3 + np.arange(n) * 88e-6
+    # Delivery = end of the data frame; the ACK exchange (544 µs) and the LIFS follow it.
+    expected = 320e-6 + 4.224e-3 + np.arange(n) * 728e-6
     assert np.allclose(delays, expected, rtol=0, atol=1e-9)
-    # The product's 30 B payloads (41 B PSDU) with the standard MAC: worst case backoff 7 x 320 µs
-    # + CCA + turnaround + 1.504 ms airtime = 4.064 ms < 5 ms, so frames never queue.
+    # The product's 30 B payloads (41 B PSDU) with the standard MAC: one attempt takes at most
+    # backoff 7 x 320 µs + CCA + turnaround + 1.504 ms airtime = 4.064 ms to its last bit, and
+    # occupies the MAC 4.608 ms with the ACK exchange, 5.248 ms with the LIFS: more than 5 ms,
+    # so after a frame with the longest backoff the next one can wait (up to 248 µs) and its
+    # delay exceed 4.064 ms. The mean occupancy (backoff 3.5 x 320 µs: 4.128 ms < 5 ms) keeps
+    # the queue stable: every frame delivered.
     small = stream_delays(P, payload_bytes=30, duration_s=5.0)
-    assert small["delay_max_s"] <= 7 * 320e-6 + 320e-6 + 1.504e-3 + 1e-12
     assert small["delivered_by_end_fraction"] == 1.0
+    assert small["delay_max_s"] > 7 * 320e-6 + 320e-6 + 1.504e-3

@@ -22,7 +22,7 @@ def test_thesis_truetime_set_is_the_default() -> None:
     # Reference values: thesis §3.2.11 (TrueTime network parameters).
     p = load_radio_params()
     assert p.bit_rate_bps == 250e3
-    assert p.min_frame_bytes == 30
+    assert p.truetime_min_frame_bytes == 30
     assert p.tx_power_dbm == 0.0
     assert p.sensitivity_dbm == -85.0
     assert p.path_loss_exponent == 5.5
@@ -50,6 +50,12 @@ def test_standard_csma_defaults_and_truetime_variant() -> None:
     tt = p.truetime_compatible()
     assert tt.mac_min_be == 0  # TrueTime 2.0 ttnetwork: #define macMinBE 0
     assert (tt.mac_max_be, tt.mac_max_csma_backoffs) == (5, 4)
+    # TrueTime's 30 B minimum frame pads the PSDU in its profile only (thesis §3.2.11).
+    assert (p.min_frame_bytes, tt.min_frame_bytes) == (0, 30)
+    # IEEE 802.15.4-2006 Table 85/86: LIFS 40 / SIFS 12 symbols, aMaxSIFSFrameSize 18 B.
+    assert (p.lifs_symbols, p.sifs_symbols, p.max_sifs_frame_bytes) == (40, 12, 18)
+    assert (tt.lifs_symbols, tt.sifs_symbols) == (40, 12)
+    assert p.ifs_s(18) == pytest.approx(192e-6) and p.ifs_s(19) == pytest.approx(640e-6)
     assert p.mac_min_be == 3  # copy, not mutation
 
 
@@ -70,7 +76,9 @@ def test_overrides_and_validation(tmp_path: Path) -> None:
 
 def test_psdu_padding_and_limits() -> None:
     p = load_radio_params()
-    assert p.psdu_bytes(5) == 30  # 11 + 5 = 16 < 30: padded to the TrueTime minimum
+    assert p.psdu_bytes(5) == 16  # standard: MHR + MFR 11 B + payload, no padding
+    assert p.truetime_compatible().psdu_bytes(5) == 30  # padded to the TrueTime minimum
+    assert p.truetime_compatible().psdu_bytes(19) == p.psdu_bytes(19) == 30
     assert p.psdu_bytes(30) == 41
     assert p.psdu_bytes(p.max_payload_bytes) == 127
     with pytest.raises(ValueError, match="does not fit"):

@@ -111,3 +111,34 @@ def test_default_link_is_error_free_inside_range() -> None:
     # step at the 34.1 m range rather than a gradual curve (measured, not assumed).
     assert float(link_per(max_range_m(P) - 0.01, 127, P)) < 1e-12
     assert float(link_per(max_range_m(P) + 0.01, 127, P)) == 1.0
+
+
+@pytest.mark.parametrize("snr_db", [-2.5, -2.0, -1.5, -1.0, -0.5])
+def test_simulated_per_is_over_the_ppdu(snr_db: float) -> None:
+    # One link at the distance where S / N = snr_db (sensitivity cut removed), no retries:
+    # the fraction of 41 B PSDU frames lost to bit errors is 1 - (1 - BER)^(8 (6 + 41)), the
+    # PER over the whole PPDU (preamble, SFD and length byte included), with the BER from the
+    # independent integral. The PSDU-only prediction 1 - (1 - BER)^(8 * 41) lies more than the
+    # band plus 3 of its own standard deviations away at every one of these SNRs (checked
+    # below), so a PSDU-only model fails this test.
+    from emulator.radio import RadioNetwork
+
+    p = P.replace(sensitivity_dbm=-150.0, max_frame_retries=0)
+    rx_dbm = noise_floor_dbm(p) + snr_db
+    d_m = 10 ** ((p.tx_power_dbm - rx_dbm) / (10 * p.path_loss_exponent)) - 1.0
+    assert float(rx_power_dbm(d_m, p)) == pytest.approx(rx_dbm, abs=1e-9)
+    ber = _ber_by_integration(10 ** (snr_db / 10))
+    per_ppdu = 1 - (1 - ber) ** (8 * (6 + 41))
+    per_psdu = 1 - (1 - ber) ** (8 * 41)
+    net = RadioNetwork(p, rng_seed=int(100 * -snr_db))
+    net.add_node("a", 0.0)
+    net.add_node("b", d_m)
+    n = 30_000
+    for k in range(n):
+        net.send(k * 0.005, "a", "b", bytes(30))
+    net.advance(n * 0.005 + 0.1)
+    lost = sum(tr.rx_outcome[0] == "bit_errors" for tr in net.traces) / n
+    band = 4.5 * np.sqrt(per_ppdu * (1 - per_ppdu) / n)
+    assert abs(lost - per_ppdu) < band, (lost, per_ppdu)
+    sd_psdu = np.sqrt(per_psdu * (1 - per_psdu) / n)
+    assert abs(per_psdu - per_ppdu) > band + 3 * sd_psdu  # a PSDU-only model fails here
