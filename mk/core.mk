@@ -36,6 +36,11 @@ CORE_PIC32_CFLAGS := $(CORE_WARN) -march=m14kc -EL -mno-abicalls -fno-pic -G0 -m
 CORE_AVR_CC      := avr-gcc
 CORE_AVR_CFLAGS  := $(CORE_WARN) -Os -DF_CPU=16000000UL -ffunction-sections -fdata-sections
 CORE_AVR_LDFLAGS := -Wl,--gc-sections -Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
+# The AVR port of the core: its config header (WNC_CONFIG_HEADER) sets the CRC hook to avr-libc's
+# assembly routine. The C tests keep their own config header, which includes this one on AVR.
+CORE_AVR_PORT_HDR := firmware/avr/wnc_config_avr.h
+CORE_AVR_PORT     := -Ifirmware/avr -DWNC_CONFIG_HEADER='"wnc_config_avr.h"'
+CORE_AVR_TEST_PORT := -Ifirmware/avr -DWNC_TEST_PLATFORM_CONFIG='"wnc_config_avr.h"'
 CORE_SIMAVR_RUN  := $(CORE_B)/simavr_run
 # Test suites as separate ELFs (the whole test program, 55 KB, does not fit the 328p's 32 KB).
 CORE_AVR_SUITES  := 1 2 3 4 5 6
@@ -136,10 +141,11 @@ $(CORE_SIMAVR_RUN): tests/c/simavr_run.c | apt
 	@mkdir -p $(@D)
 	gcc -std=gnu99 -O2 -Wall -Wextra -Werror -I/usr/include/simavr $< -lsimavr -lelf -o $@
 
-$(CORE_B)/avr/wnc_tests_%.elf: $(CORE_SRCS) $(CORE_HDRS) $(CORE_TEST_SRCS) $(CORE_TEST_HDRS) $(MAVLINK_STAMP) | apt
+$(CORE_B)/avr/wnc_tests_%.elf: $(CORE_SRCS) $(CORE_HDRS) $(CORE_TEST_SRCS) $(CORE_TEST_HDRS) $(MAVLINK_STAMP) \
+    $(CORE_AVR_PORT_HDR) | apt
 	@mkdir -p $(@D)
 	$(CORE_AVR_CC) -mmcu=atmega328p -DWT_MCU_NAME='"atmega328p"' -DWT_SUITE=$* $(CORE_AVR_CFLAGS) \
-	  $(CORE_TEST_INC) -I/usr/include/simavr $(CORE_SRCS) $(CORE_TEST_SRCS) $(CORE_AVR_LDFLAGS) -lm -o $@
+	  $(CORE_TEST_INC) $(CORE_AVR_TEST_PORT) -I/usr/include/simavr $(CORE_SRCS) $(CORE_TEST_SRCS) $(CORE_AVR_LDFLAGS) -lm -o $@
 
 test-c-avr: $(CORE_AVR_TESTS) $(CORE_SIMAVR_RUN)
 	@echo "== C tests, simavr atmega328p @ 16 MHz (one ELF per suite)"
@@ -159,19 +165,19 @@ C_TEST_TARGETS   += test-c-host test-c-mips test-c-avr
 # Sizes per target (make firmware): core archives for host, AVR (atmega328p, atmega2560, -Os),
 # PIC32MK (freestanding MIPS32r2 objects); atmega328p budget from the size probes.
 CORE_AVR_SIZE_FLAGS := $(CORE_AVR_CFLAGS) -mcall-prologues -mrelax -fno-split-wide-types -mstrict-X \
-                       -fno-tree-scev-cprop $(CORE_INC)
+                       -fno-tree-scev-cprop $(CORE_INC) $(CORE_AVR_PORT)
 CORE_OBJ_NAMES := $(notdir $(CORE_SRCS:.c=.o))
 
-$(CORE_B)/atmega328p/obj/%.o: $(CORE_DIR)/%.c $(CORE_HDRS) $(MAVLINK_STAMP) | apt
+$(CORE_B)/atmega328p/obj/%.o: $(CORE_DIR)/%.c $(CORE_HDRS) $(CORE_AVR_PORT_HDR) $(MAVLINK_STAMP) | apt
 	@mkdir -p $(@D)
 	$(CORE_AVR_CC) -mmcu=atmega328p $(CORE_AVR_SIZE_FLAGS) -c $< -o $@
-$(CORE_B)/atmega2560/obj/%.o: $(CORE_DIR)/%.c $(CORE_HDRS) $(MAVLINK_STAMP) | apt
+$(CORE_B)/atmega2560/obj/%.o: $(CORE_DIR)/%.c $(CORE_HDRS) $(CORE_AVR_PORT_HDR) $(MAVLINK_STAMP) | apt
 	@mkdir -p $(@D)
 	$(CORE_AVR_CC) -mmcu=atmega2560 $(CORE_AVR_SIZE_FLAGS) -c $< -o $@
 $(CORE_B)/pic32mk/obj/%.o: $(CORE_DIR)/%.c $(CORE_HDRS) $(MAVLINK_STAMP) | apt
 	@mkdir -p $(@D)
 	$(CORE_MIPS_CC) $(CORE_PIC32_CFLAGS) -c $< -o $@
-$(CORE_B)/atmega328p-lto/obj/%.o: $(CORE_DIR)/%.c $(CORE_HDRS) $(MAVLINK_STAMP) | apt
+$(CORE_B)/atmega328p-lto/obj/%.o: $(CORE_DIR)/%.c $(CORE_HDRS) $(CORE_AVR_PORT_HDR) $(MAVLINK_STAMP) | apt
 	@mkdir -p $(@D)
 	$(CORE_AVR_CC) -mmcu=atmega328p $(CORE_AVR_SIZE_FLAGS) -flto -c $< -o $@
 
@@ -218,7 +224,7 @@ $(CORE_B)/bench/bench_host: bench/core/bench_host.c bench/core/bench_common.h $(
 	gcc $(CORE_WARN) -O2 $(CORE_INC) -Ibench/core $< -L$(CORE_HOST_LIB) -l:libwnc.so \
 	  -Wl,-rpath,$(abspath $(CORE_HOST_LIB)) -o $@
 $(CORE_B)/bench/bench_avr.elf: bench/core/bench_avr.c bench/core/bench_common.h bench/core/avr_console.h \
-    $(CORE_SRCS) $(CORE_HDRS) $(MAVLINK_STAMP) | apt
+    $(CORE_SRCS) $(CORE_HDRS) $(CORE_AVR_PORT_HDR) $(MAVLINK_STAMP) | apt
 	@mkdir -p $(@D)
 	$(CORE_AVR_CC) -mmcu=atmega328p $(CORE_AVR_SIZE_FLAGS) -Ibench/core -I/usr/include/simavr $< \
 	  $(CORE_SRCS) $(CORE_AVR_LDFLAGS) -o $@

@@ -6,14 +6,17 @@
 
 FW_BUILD   := $(BUILD)/firmware
 FW_PLANTS  := quadrotor crane bench6x3 pmsm
-FW_APP_SRCS := $(wildcard firmware/app/*.c)
+# The boards' sources: main.c compiles the main loop (wnc_main.c) into its own translation unit.
+FW_APP_SRCS := $(filter-out firmware/app/wnc_main.c,$(wildcard firmware/app/*.c))
+FW_APP_DEPS := $(wildcard firmware/app/*.c)
 FW_APP_HDRS := $(wildcard firmware/app/*.h)
 FW_CORE_SRCS := $(wildcard firmware/core/*.c)
 FW_CORE_HDRS := $(wildcard firmware/core/*.h)
 
 # Strict flags as for the core; -Wconversion too (the board code writes registers explicitly).
 FW_AVR_CFLAGS := -std=c99 -Os -DF_CPU=16000000UL -Wall -Wextra -Werror -pedantic -Wconversion \
-                 -ffunction-sections -fdata-sections -Ifirmware/core -I$(BUILD)/mavlink -Ifirmware/app
+                 -ffunction-sections -fdata-sections -Ifirmware/core -I$(BUILD)/mavlink -Ifirmware/app \
+                 $(CORE_AVR_PORT)
 FW_AVR_LDFLAGS := -Wl,--gc-sections
 
 fw_mcu_uno      := atmega328p
@@ -29,8 +32,8 @@ $(FW_BUILD)/%/bench.dbc: firmware/config/%.toml hil/node_config.py $(SETUP_STAMP
 
 # $(1) board, $(2) plant, $(3) suffix ("" or -hil), $(4) WNC_APP_HIL value
 define fw_avr_image
-$(FW_BUILD)/$(1)-$(2)$(3).elf: $(FW_APP_SRCS) $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) \
-    firmware/avr/bsp_avr.c $(FW_BUILD)/$(2)/wnc_app_config.h $(MAVLINK_STAMP) | apt
+$(FW_BUILD)/$(1)-$(2)$(3).elf: $(FW_APP_DEPS) $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) \
+    firmware/avr/bsp_avr.c $(CORE_AVR_PORT_HDR) $(FW_BUILD)/$(2)/wnc_app_config.h $(MAVLINK_STAMP) | apt
 	avr-gcc -mmcu=$(fw_mcu_$(1)) $(FW_AVR_CFLAGS) -I$(FW_BUILD)/$(2) -DWNC_APP_HIL=$(4) \
 	  $(FW_APP_SRCS) firmware/avr/bsp_avr.c $(FW_CORE_SRCS) $(FW_AVR_LDFLAGS) -o $$@
 $(FW_BUILD)/$(1)-$(2)$(3).hex: $(FW_BUILD)/$(1)-$(2)$(3).elf
@@ -58,13 +61,16 @@ firmware-app-sizes: firmware-app
 BUILD_TARGETS    += firmware-app
 FIRMWARE_TARGETS += firmware-app-sizes
 
-# The same application on the host, for the co-simulation (emulator/node/_app_<plant>*.so).
+# The same main loop and application on the host board (firmware/host/bsp_host.c), for the
+# co-simulation (emulator/node/_app_<plant>*.so: wnc_main_poll() driven by the co-simulation).
+FW_HOST_BSP := firmware/host/bsp_host.c firmware/host/bsp_host.h
 # Explicit rules (not a pattern) so that FORCE can re-run them when an extension was deleted by
 # hand while its stamp is still newer than the sources.
 FW_NODE_STAMPS := $(foreach p,$(FW_PLANTS),$(BUILD)/node/$(p)/.stamp)
 FW_NODE_FORCE := $(if $(filter $(words $(wildcard emulator/node/_app_*.so)),$(words $(FW_PLANTS))),,FORCE)
 define fw_node_rule
-$(BUILD)/node/$(1)/.stamp: $(FW_APP_SRCS) $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) \
+$(BUILD)/node/$(1)/.stamp: $(FW_APP_DEPS) $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) \
+    $(FW_HOST_BSP) emulator/node/_host_node.c emulator/node/_host_node.h \
     $(FW_BUILD)/$(1)/wnc_app_config.h $(MAVLINK_STAMP) emulator/node/_build.py $(SETUP_STAMP) \
     $(FW_NODE_FORCE)
 	$(VPY) -m emulator.node._build $(1)
@@ -86,3 +92,25 @@ firmware-tick-cost: firmware-app hil-tools
 FIRMWARE_TARGETS += firmware-tick-cost
 bench-firmware: firmware-tick-cost
 BENCH_TARGETS += bench-firmware
+
+# The board main loop on the host board, both variants (tests/c/host/test_main_host.c), under
+# ASan + UBSan: the real image's loop (ADC, PWM, two UARTs) and the board-in-the-loop one (bench
+# link, one shared UART), each with the quadrotor node configuration.
+FW_MAIN_TEST_SRCS := tests/c/host/test_main_host.c firmware/app/wnc_main.c firmware/app/wnc_app.c \
+                     firmware/app/wnc_bench.c $(FW_HOST_BSP) $(FW_CORE_SRCS)
+FW_MAIN_TEST_CFLAGS := $(CORE_SAN_CFLAGS) -Ifirmware/app -Ifirmware/host \
+                       -I$(FW_BUILD)/quadrotor
+$(BUILD)/host/test_main_host_%: $(FW_MAIN_TEST_SRCS) $(FW_APP_HDRS) $(FW_CORE_HDRS) \
+    $(FW_BUILD)/quadrotor/wnc_app_config.h $(MAVLINK_STAMP)
+	@mkdir -p $(@D)
+	gcc $(FW_MAIN_TEST_CFLAGS) -DWNC_APP_HIL=$* $(filter %.c,$(FW_MAIN_TEST_SRCS)) -lm -o $@
+
+.PHONY: test-main-host
+test-main-host: $(BUILD)/host/test_main_host_0 $(BUILD)/host/test_main_host_1
+	@set -e; for v in 0 1; do \
+	  $(BUILD)/host/test_main_host_$$v > $(BUILD)/host/test_main_host_$$v.log 2>&1 || true; \
+	  cat $(BUILD)/host/test_main_host_$$v.log; \
+	  tail -n 1 $(BUILD)/host/test_main_host_$$v.log | grep -Eq '^[0-9]+ passed, 0 failed$$' || \
+	    { echo "test-main-host FAILED (WNC_APP_HIL=$$v)"; exit 1; }; \
+	done
+C_TEST_TARGETS += test-main-host

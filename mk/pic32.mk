@@ -30,7 +30,7 @@ PIC32_LDFLAGS := -nostdlib -static -no-pie -Wl,--gc-sections -Wl,--build-id=none
 
 # $(1) plant, $(2) suffix ("" or -hil), $(3) WNC_APP_HIL value
 define pic32_image
-$(FW_BUILD)/pic32mk-$(1)$(2).elf: $(PIC32_SRCS) $(PIC32_HDRS) $(PIC32_LDS) $(FW_APP_SRCS) \
+$(FW_BUILD)/pic32mk-$(1)$(2).elf: $(PIC32_SRCS) $(PIC32_HDRS) $(PIC32_LDS) $(FW_APP_DEPS) \
     $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) $(FW_BUILD)/$(1)/wnc_app_config.h \
     $(MAVLINK_STAMP) | apt
 	$(PIC32_CC) $(PIC32_CFLAGS) -I$(FW_BUILD)/$(1) -DWNC_APP_HIL=$(3) $(PIC32_LDFLAGS) \

@@ -1,113 +1,23 @@
-/* Plant-side firmware main loop: moves bytes and values between the board (wnc_bsp.h) and the
- * hardware-free application (wnc_app.h). WNC_APP_HIL=1 builds the board-in-the-loop variant:
- * sensors arrive and actuator values leave over the bench link instead of ADC and PWM. */
-#include "wnc_app.h"
-#include "wnc_bsp.h"
-
-#ifndef WNC_APP_HIL
-#define WNC_APP_HIL 0
-#endif
-
-/* Sub-slot T_s / r_p in ticks: the period of the board's tick interrupt. */
-#define SUB_TICKS (WNC_APP_SLOT_TICKS / WNC_APP_REPEATS)
-
-/* Received bytes go to the application in chunks of DRAIN_CHUNK: the board's bsp_read() returns
- * 0 while a tick is due, so a long batch delays the tick work by one chunk at most. */
-#define DRAIN_CHUNK 32u
-
-/* Bench frames share the radio UART only in the board-in-the-loop image on a board with one
- * UART (the Uno); otherwise the radio bytes skip the application's demultiplexer. */
-static void drain(wnc_app_t *app, uint8_t stream) {
-    uint8_t buf[DRAIN_CHUNK];
-    size_t n;
-    const uint8_t radio_only = stream == BSP_RADIO && !(WNC_APP_HIL && bsp_streams_shared());
-    while ((n = bsp_read(stream, buf, sizeof buf)) > 0) {
-        if (radio_only) (void)wnc_app_on_radio_bytes(app, bsp_now(), buf, n);
-        else (void)wnc_app_on_bytes(app, stream, bsp_now(), buf, n);
-    }
-}
-
-#if !WNC_APP_HIL
-static void read_sensors(wnc_app_t *app) {
-    static const uint8_t channel[WNC_APP_N_MEASURED] = WNC_APP_ADC_CHANNELS;
-    float v[WNC_APP_N_MEASURED];
-    for (uint8_t i = 0; i < WNC_APP_N_MEASURED; i++) {
-        v[i] = wnc_app_scale_adc(i, bsp_adc_read(channel[i]));
-    }
-    wnc_app_set_measured(app, v);
-}
-
-/* The commands are reconstructed in PWM counts + 1/2 (wnc_app_set_output_units()): duty =
- * (u - min) * top / (max - min) + 1/2, i.e. gain = top / (max - min), offset = 1/2 - min * gain,
- * so that the tick converts no command (a float multiply and add each, ~250 AVR cycles) and the
- * truncation of the saturated value in [1/2, top + 1/2] is the rounding to the nearest count. */
-static void use_pwm_units(wnc_app_t *app) {
-    static const float cmd_min[WNC_APP_N_COMMANDS] = WNC_APP_CMD_MIN;
-    static const float cmd_max[WNC_APP_N_COMMANDS] = WNC_APP_CMD_MAX;
-    float gain[WNC_APP_N_COMMANDS], offset[WNC_APP_N_COMMANDS];
-    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
-        gain[i] = (float)bsp_pwm_top() / (cmd_max[i] - cmd_min[i]);
-        offset[i] = 0.5f - cmd_min[i] * gain[i];
-    }
-    (void)wnc_app_set_output_units(app, gain, offset); /* max > min: checked by hil/node_config.py */
-}
-
-static void write_actuators(const wnc_app_t *app) {
-    static const uint8_t channel[WNC_APP_N_COMMANDS] = WNC_APP_PWM_CHANNELS;
-    const uint16_t top = bsp_pwm_top();
-    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
-        /* app->command is saturated to [1/2, top + 1/2] (never NaN), so the conversion is
-         * defined; the clip guards against rounding at the top. */
-        uint16_t d = (uint16_t)app->command[i];
-        bsp_pwm_write(channel[i], d > top ? top : d);
-    }
-}
-#endif
+/* main() of the AVR and PIC32 boards: the portable main loop of wnc_main.h, for ever. The host
+ * board (firmware/host/bsp_host.c) has no main(): the co-simulation calls wnc_main_poll().
+ *
+ * wnc_main.c is compiled here, in main()'s translation unit, with internal linkage: called once
+ * each, the two functions are inlined into main(), and `app` is accessed at its static address,
+ * so the image has the code and the tick cost of one function (a separate wnc_main_poll() costs
+ * the AVR a stack frame per pass and pointer arithmetic for the far fields of `app`: +0.4 % CPU
+ * load on the Uno, hil/tick_cost.py). The board builds therefore do not compile wnc_main.c. */
+#define WNC_MAIN_LINKAGE static
+#include "wnc_main.c"
 
 int main(void) {
     static wnc_app_t app; /* static storage: keeps the large state off the small AVR stack */
-    bsp_init(SUB_TICKS);
-    if (wnc_app_init(&app, bsp_now()) != WNC_OK) {
+    if (wnc_main_init(&app) != WNC_OK) {
         for (;;) {
             /* Invalid generated configuration: outputs stay at their reset (off) state and the
              * watchdog is not kicked, so the board keeps resetting visibly. */
         }
     }
-#if !WNC_APP_HIL
-    use_pwm_units(&app);
-    write_actuators(&app); /* safe values from the first instant */
-#endif
     for (;;) {
-        bsp_watchdog_kick();
-        /* The tick first: its uplink frame then leaves at a steady delay after the timer
-         * interrupt (the receiver's clock lock sees less jitter), received bytes after. */
-        if (!bsp_take_tick()) {
-            drain(&app, BSP_RADIO);
-            if (!bsp_streams_shared()) drain(&app, BSP_BENCH);
-            bsp_idle();
-            continue;
-        }
-        bsp_debug_pin(1);
-        uint32_t now = bsp_now();
-#if !WNC_APP_HIL
-        /* The transmitter samples only when a cycle starts (sample-and-hold, thesis step 1):
-         * convert the ADC channels just then, not every tick. */
-        if (app.tx.k == 0u) read_sensors(&app);
-#endif
-        uint8_t frame[WNC_FRAME_MAX_LEN];
-        size_t len;
-        wnc_app_uplink(&app, now, frame, &len);
-        if (len > 0u) (void)bsp_write(BSP_RADIO, frame, len);
-        (void)wnc_app_downlink(&app, now);
-#if WNC_APP_HIL
-        uint8_t report[64];
-        size_t n = wnc_app_bench_report(&app, now, report, sizeof report);
-        (void)bsp_write(BSP_BENCH, report, n);
-#else
-        write_actuators(&app);
-#endif
-        bsp_debug_pin(0);
-        drain(&app, BSP_RADIO);
-        if (!bsp_streams_shared()) drain(&app, BSP_BENCH);
+        wnc_main_poll(&app);
     }
 }

@@ -124,13 +124,12 @@ static uint8_t msg_crc_extra(uint32_t msgid)
                                       : (uint8_t)MAVLINK_MSG_ID_WNC_DONE_CRC;
 }
 
-/* X.25 CRC-16 (MAVLink's crc_accumulate(), poly 0x8408 reflected, init 0xFFFF) of one byte. On AVR,
- * avr-libc's _crc_ccitt_update() is the same CRC as inline assembly: about a third of the cycles of
- * the C version per byte, which at one frame in and one out per tick is a visible share of the
- * node's CPU load. tests/c check the frames against pymavlink's bytes on every target. */
-#if defined(__AVR__)
-#include <util/crc16.h>
-#define CRC_STEP(crc, byte) ((crc) = _crc_ccitt_update((crc), (byte)))
+/* X.25 CRC-16 (MAVLink's crc_accumulate(), poly 0x8408 reflected, init 0xFFFF) of one byte, or
+ * the platform's equivalent (the WNC_CRC16_STEP hook of wnc_config.h: at one frame in and one out
+ * per tick the CRC is a visible share of an AVR node's CPU load). tests/c check the frames against
+ * pymavlink's bytes on every target. */
+#ifdef WNC_CRC16_STEP
+#define CRC_STEP(crc, byte) WNC_CRC16_STEP(crc, byte)
 #else
 #define CRC_STEP(crc, byte) crc_accumulate((byte), &(crc))
 #endif

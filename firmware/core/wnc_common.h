@@ -16,6 +16,7 @@
 #ifndef WNC_COMMON_H
 #define WNC_COMMON_H
 
+#include <float.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -27,6 +28,27 @@ extern "C" {
 
 /** Compile-time assertion usable in C99 at file scope; `tag` must be a unique identifier. */
 #define WNC_STATIC_ASSERT(cond, tag) typedef char wnc_static_assert_##tag[(cond) ? 1 : -1]
+
+/**
+ * Version of the core: semantic versioning, MAJOR for an incompatible change of the API, of a
+ * struct a caller reads, or of the frames on the air; MINOR for additions; PATCH for fixes.
+ * firmware/core/API_CHANGES.md says what changed. The binding exposes the integers
+ * (ground.protocol.core.CORE_VERSION).
+ */
+#define WNC_VERSION_MAJOR 1
+#define WNC_VERSION_MINOR 0
+#define WNC_VERSION_PATCH 0
+#define WNCI_STR_(x) #x
+#define WNCI_STR(x) WNCI_STR_(x)
+/** "MAJOR.MINOR.PATCH" of the three macros above. */
+#define WNC_VERSION_STRING \
+    WNCI_STR(WNC_VERSION_MAJOR) "." WNCI_STR(WNC_VERSION_MINOR) "." WNCI_STR(WNC_VERSION_PATCH)
+
+/* float must be IEEE-754 binary32: the codec puts its bytes on the air as MAVLink's float, and
+ * wnc_recon.c orders non-negative floats by comparing their bit patterns as integers. */
+WNC_STATIC_ASSERT(FLT_RADIX == 2 && FLT_MANT_DIG == 24, float_ieee754_significand);
+WNC_STATIC_ASSERT(FLT_MAX_EXP == 128 && FLT_MIN_EXP == -125, float_ieee754_exponent);
+WNC_STATIC_ASSERT(sizeof(float) == sizeof(uint32_t), float_ieee754_size);
 
 /** Internal-invariant check; redefine (e.g. to `assert`) in a config header. Default: no-op. */
 #ifndef WNC_ASSERT

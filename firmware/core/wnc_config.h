@@ -53,6 +53,16 @@
 #define WNC_WITH_SIGNING 0
 #endif
 
+/**
+ * Hook: one step of the frames' CRC, the X.25 CRC-16 of MAVLink (crc_accumulate(): polynomial
+ * 0x1021 reflected, 0x8408), as a statement-like macro `WNC_CRC16_STEP(crc, byte)` that updates
+ * the uint16_t lvalue `crc` with the uint8_t `byte`. Not defined (default): the core uses
+ * MAVLink's portable C. A platform may define it in its config header to a faster routine that
+ * computes the same CRC; the AVR builds use avr-libc's _crc_ccitt_update() (assembly, about a
+ * third of the cycles per byte, see firmware/avr/wnc_config_avr.h). The frame vectors of tests/c
+ * check the result on every target.
+ */
+
 #if (WNC_MAX_SIGNALS < 1) || (WNC_MAX_SIGNALS > 31)
 #error "WNC_MAX_SIGNALS must be in 1..31"
 #endif

@@ -94,6 +94,15 @@ int wnc_tx_tick(wnc_tx_t *tx, uint32_t now, const float *sample, uint8_t *buf, s
  */
 uint32_t wnc_tx_next_due(const wnc_tx_t *tx);
 
+/**
+ * Whether the frame due next is the first of a cycle. For a caller that ticks every T_sub, the
+ * next wnc_tx_tick() then reads `sample` (sample-and-hold, step 1), so the caller can acquire the
+ * values just then (e.g. convert the ADC channels once per cycle, not every tick).
+ * @pre tx initialised (not checked: a field read on the board's tick path).
+ * @return 1 if it is, 0 if the frame due next lies inside the cycle. Cost: constant. Re-entrant.
+ */
+static inline uint8_t wnc_tx_samples_next(const wnc_tx_t *tx) { return (uint8_t)(tx->k == 0u); }
+
 #ifdef __cplusplus
 }
 #endif

@@ -48,6 +48,11 @@ int wncb_recon_sweep(wnc_recon_mode_t mode, const float *samples, size_t n_sampl
 """
 
 
+#: The core's version string (a string macro, which a cdef cannot name), as a constant.
+VERSION_CDEF = "static const char *const wncb_version_string;\n"
+VERSION_SOURCE = "static const char *const wncb_version_string = WNC_VERSION_STRING;\n"
+
+
 def make_ffi() -> FFI:
     """Return the configured ``FFI`` builder (cdef from the headers, glue source, objects).
 
@@ -57,11 +62,11 @@ def make_ffi() -> FFI:
         Builder ready for ``compile``; its objects must have been built by :func:`build`.
     """
     ffi = FFI()
-    ffi.cdef(cdef_from_headers(HEADERS, INCLUDE_DIRS, DEFINES) + SWEEP_CDEF)
+    ffi.cdef(cdef_from_headers(HEADERS, INCLUDE_DIRS, DEFINES) + SWEEP_CDEF + VERSION_CDEF)
     objects = [str(BUILD / f"{src.stem}.o") for src in sorted(CORE.glob("*.c"))]
     ffi.set_source(
         "ground.protocol._wnc_core",
-        "".join(f'#include "{h.name}"\n' for h in HEADERS) + SWEEP_CDEF,
+        "".join(f'#include "{h.name}"\n' for h in HEADERS) + SWEEP_CDEF + VERSION_SOURCE,
         include_dirs=[str(d) for d in INCLUDE_DIRS],
         sources=[str(SWEEP_SOURCE)],
         extra_objects=objects,

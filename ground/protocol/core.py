@@ -29,6 +29,8 @@ except ImportError as exc:  # pragma: no cover - depends on the build
     ) from exc
 
 __all__ = [
+    "CORE_VERSION",
+    "CORE_VERSION_STRING",
     "MAX_FRAME_LEN",
     "MAX_SIGNALS",
     "Decoder",
@@ -48,6 +50,14 @@ __all__ = [
     "reconstruct_c",
 ]
 
+#: ``WNC_VERSION_MAJOR``, ``_MINOR``, ``_PATCH`` of the compiled core (``wnc_common.h``).
+CORE_VERSION: tuple[int, int, int] = (
+    int(lib.WNC_VERSION_MAJOR),
+    int(lib.WNC_VERSION_MINOR),
+    int(lib.WNC_VERSION_PATCH),
+)
+#: ``WNC_VERSION_STRING`` of the compiled core, ``"MAJOR.MINOR.PATCH"``.
+CORE_VERSION_STRING: str = ffi.string(lib.wncb_version_string).decode("ascii")
 #: ``WNC_MAX_SIGNALS`` of the compiled core.
 MAX_SIGNALS: int = int(lib.WNC_MAX_SIGNALS)
 #: ``WNC_FRAME_MAX_LEN``: longest frame the encoder writes.

@@ -5,6 +5,11 @@
 #ifndef WNC_TEST_CONFIG_H
 #define WNC_TEST_CONFIG_H
 
+/* The target's own core configuration under test too (e.g. the AVR CRC hook, mk/core.mk). */
+#ifdef WNC_TEST_PLATFORM_CONFIG
+#include WNC_TEST_PLATFORM_CONFIG
+#endif
+
 void wt_assert_failed(int line);
 
 #define WNC_ASSERT(x)                                                                          \

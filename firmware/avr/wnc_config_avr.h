@@ -1,0 +1,12 @@
+/* Core configuration of the AVR builds (WNC_CONFIG_HEADER, see firmware/core/wnc_config.h):
+ * avr-libc's _crc_ccitt_update() is the X.25 CRC of MAVLink's crc_accumulate() (same polynomial,
+ * reflected, same update of the running value) as inline assembly, about a third of the cycles of
+ * the C version per byte. */
+#ifndef WNC_CONFIG_AVR_H
+#define WNC_CONFIG_AVR_H
+
+#include <util/crc16.h>
+
+#define WNC_CRC16_STEP(crc, byte) ((crc) = _crc_ccitt_update((crc), (byte)))
+
+#endif /* WNC_CONFIG_AVR_H */
