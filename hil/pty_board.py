@@ -63,7 +63,9 @@ class PtyBoard:
         self, cfg: NodeConfig, can_channel: str | None = None, can_interface: str = "virtual"
     ) -> None:
         self.cfg = cfg
-        self.node = EmulatedNode(cfg)
+        # The pty is one shared UART (the Uno's), unless the bench link is on CAN: then the
+        # sensor values must not enter the radio bytes' stream between two parts of a frame.
+        self.node = EmulatedNode(cfg, shared_uart=can_channel is None)
         self._node_lock = threading.Lock()  # the CAN receiver sets sensor values meanwhile
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)  # a UART: no echo, no line discipline

@@ -1,11 +1,14 @@
-"""cffi (API mode) build of the firmware application for the host, one extension per plant.
+"""cffi (API mode) build of the plant-side firmware on the host board, one extension per plant.
 
-``python -m emulator.node._build PLANT`` compiles ``firmware/app/wnc_app.c``,
-``firmware/app/wnc_bench.c`` and ``firmware/core/*.c`` with the core's strict flags against
-``build/firmware/<PLANT>/wnc_app_config.h`` (generated from ``firmware/config/<PLANT>.toml``) and
-links them into ``emulator/node/_app_<PLANT><EXT_SUFFIX>`` (in place, gitignored). The board
-support (wnc_bsp.h) is not compiled: the application logic does not call it, the co-simulation
-plays the board's part (time, UART bytes, sensor values).
+``python -m emulator.node._build PLANT`` compiles, with the core's strict flags, the board's own
+main loop (``firmware/app/wnc_main.c``, board-in-the-loop variant ``WNC_APP_HIL=1``: sensors and
+actuator values cross the bench link), ``firmware/app/wnc_app.c``, ``firmware/app/wnc_bench.c``,
+the host board ``firmware/host/bsp_host.c`` (wnc_bsp.h driven by the co-simulation) and
+``firmware/core/*.c`` against ``build/firmware/<PLANT>/wnc_app_config.h`` (generated from
+``firmware/config/<PLANT>.toml``), and links them with the co-simulation's side of the board
+(``_host_node.c``: timer, radio and bench bytes) into ``emulator/node/_app_<PLANT><EXT_SUFFIX>``
+(in place, gitignored). Only ``main()`` is left out: the co-simulation calls
+``wnc_main_poll()`` instead of the board's endless loop.
 """
 
 from __future__ import annotations
@@ -25,17 +28,23 @@ __all__ = ["APP_CDEF", "build"]
 ROOT = Path(__file__).resolve().parents[2]
 APP = ROOT / "firmware" / "app"
 CORE = ROOT / "firmware" / "core"
+HOST = ROOT / "firmware" / "host"
+#: The co-simulation's side of the host board (in the extension, not in the firmware).
+NODE_SOURCE = Path(__file__).with_name("_host_node.c")
+#: Firmware sources of the node: the board main loop, the application, the host board, the core.
+FIRMWARE_SOURCES = [APP / "wnc_main.c", APP / "wnc_app.c", APP / "wnc_bench.c", HOST / "bsp_host.c"]
+#: The board-in-the-loop image: the co-simulation's plant gives and takes SI values, as the
+#: bench link does (the ADC/PWM image would quantise them to the board's counts).
+FIRMWARE_DEFINES = ["-DWNC_APP_HIL=1"]
 
-# The application's state stays opaque to Python except the fields read every tick; the glue
-# functions below copy counters out, so no core struct layout is duplicated here.
+# The application's state stays opaque to Python except the fields read every tick (and by
+# hil/pty_board.py); the glue (_host_node.h) copies counters out, so no core struct layout is
+# duplicated here.
 APP_CDEF = """
 typedef struct {
     float measured[...]; float command[...]; uint8_t safe; uint8_t have_complete; ...;
 } wnc_app_t;
-int wnc_app_init(wnc_app_t *app, uint32_t now);
-int wnc_app_on_bytes(wnc_app_t *app, uint8_t stream, uint32_t now, const uint8_t *bytes, size_t n);
-void wnc_app_set_measured(wnc_app_t *app, const float *values);
-int wnc_app_tick(wnc_app_t *app, uint32_t now, uint8_t *frame, size_t *frame_len);
+typedef struct { wnc_app_t app; ...; } wncn_node_t;
 size_t wnc_app_bench_report(const wnc_app_t *app, uint32_t now, uint8_t *buf, size_t cap);
 #define WNC_APP_N_MEASURED ...
 #define WNC_APP_N_COMMANDS ...
@@ -44,27 +53,11 @@ typedef struct {
     uint32_t released, incomplete, no_done, frames_ok, duplicates, late, bad_crc;
     uint32_t tx_frames, safe_entries, ticks;
 } wncn_counters_t;
-void wncn_counters(const wnc_app_t *app, wncn_counters_t *out);
-"""
-
-_GLUE = """
-#include "wnc_app.h"
-typedef struct {
-    uint32_t released, incomplete, no_done, frames_ok, duplicates, late, bad_crc;
-    uint32_t tx_frames, safe_entries, ticks;
-} wncn_counters_t;
-static void wncn_counters(const wnc_app_t *app, wncn_counters_t *out) {
-    out->released = app->rx.cnt.released;
-    out->incomplete = app->rx.cnt.incomplete;
-    out->no_done = app->rx.cnt.no_done;
-    out->frames_ok = app->rx.cnt.frames_ok;
-    out->duplicates = app->rx.cnt.duplicates;
-    out->late = app->rx.cnt.late;
-    out->bad_crc = app->rx.dec.cnt.bad_crc;
-    out->tx_frames = app->tx.cnt.frames_sent;
-    out->safe_entries = app->cnt.safe_entries;
-    out->ticks = app->cnt.ticks;
-}
+int wncn_init(wncn_node_t *n, uint8_t shared_uart, uint32_t now);
+void wncn_radio_in(wncn_node_t *n, uint32_t now, const uint8_t *bytes, size_t len);
+void wncn_sensors_in(wncn_node_t *n, uint32_t now, const float *values);
+int wncn_tick(wncn_node_t *n, uint32_t now, uint8_t *frame, size_t *frame_len, float *actuators);
+void wncn_counters(const wncn_node_t *n, wncn_counters_t *out);
 """
 
 
@@ -75,21 +68,21 @@ def build(plant: str) -> Path:
         raise SystemExit(f"{cfg_dir}/wnc_app_config.h missing: run make firmware-app first")
     out = ROOT / "build" / "node" / plant
     out.mkdir(parents=True, exist_ok=True)
-    includes = [*INCLUDE_DIRS, APP, cfg_dir]
+    includes = [*INCLUDE_DIRS, APP, HOST, cfg_dir, NODE_SOURCE.parent]
     objects = []
-    for src in [APP / "wnc_app.c", APP / "wnc_bench.c", *sorted(CORE.glob("*.c"))]:
+    for src in [NODE_SOURCE, *FIRMWARE_SOURCES, *sorted(CORE.glob("*.c"))]:
         obj = out / f"{src.stem}.o"
-        cmd = ["gcc", *CORE_FLAGS, *(f"-I{d}" for d in includes), "-c", str(src), "-o", str(obj)]
-        subprocess.run(cmd, check=True)
+        cmd = ["gcc", *CORE_FLAGS, *FIRMWARE_DEFINES, *(f"-I{d}" for d in includes)]
+        subprocess.run([*cmd, "-c", str(src), "-o", str(obj)], check=True)
         objects.append(str(obj))
     ffi = FFI()
     ffi.cdef(APP_CDEF)
     ffi.set_source(
         f"emulator.node._app_{plant}",
-        _GLUE,
+        '#include "_host_node.h"\n',
         include_dirs=[str(d) for d in includes],
         extra_objects=objects,
-        extra_compile_args=["-O2", "-Wall", "-Wextra"],
+        extra_compile_args=["-O2", "-Wall", "-Wextra", *FIRMWARE_DEFINES],
     )
     built = Path(ffi.compile(tmpdir=str(out / "cffi"), verbose=False))
     target = Path(__file__).with_name(built.name)

@@ -1,10 +1,15 @@
-"""The plant-side node in emulation: the firmware application's C code (``wnc_app.c``, host
-build by :mod:`emulator.node._build`) driven on the co-simulation timeline.
+"""The plant-side node in emulation: the firmware's own board main loop (``wnc_main_poll()`` of
+``firmware/app/wnc_main.c``, board-in-the-loop variant) on the host board
+(``firmware/host/bsp_host.c``), host build by :mod:`emulator.node._build`, driven on the
+co-simulation timeline.
 
-It does what the board does, minus the hardware: a tick every T_s / r_p (the board's timer
-interrupt), radio bytes stamped with the node's clock when they arrive, sensor values set as
-they are sampled, and the actuator values the application computes at each tick. The node's
-clock may run fast or slow (``clock_ppm``) to exercise the receiver's drift tolerance.
+The co-simulation plays the board's surroundings, in lockstep: its timer interrupt every
+T_s / r_p, the radio module writing received bytes into the radio UART (stamped with the node's
+clock when they arrive), the bench computer writing the sensor values as bench SENSORS_k frames,
+and it reads back what the board transmits: the uplink frame and the bench report with the
+actuator values of each tick. The firmware's main loop decides what happens in between, as on
+the board. The node's clock may run fast or slow (``clock_ppm``) to exercise the receiver's drift
+tolerance.
 """
 
 from __future__ import annotations
@@ -17,7 +22,6 @@ from hil.node_config import NodeConfig
 
 __all__ = ["EmulatedNode"]
 
-_RADIO_STREAM = 0  # BSP_RADIO of firmware/app/wnc_bsp.h
 _TICK_MOD = 1 << 32
 
 
@@ -31,20 +35,27 @@ def _module(plant: str) -> Any:
 
 
 class EmulatedNode:
-    """Plant-side node running ``firmware/app/wnc_app.c`` on the host.
+    """Plant-side node running the firmware's main loop on the host board.
 
     Parameters
     ----------
     cfg : NodeConfig
-        The node description (``firmware/config/<plant>.toml``) the app was built from.
+        The node description (``firmware/config/<plant>.toml``) the firmware was built from.
     t0_s : float
         Timeline instant at which the board "powers up" (first tick one T_sub later, as the
         board's timer).
     clock_ppm : float
         Frequency error of the node's clock (ticks = round(t · tick_hz · (1 + ppm·1e-6))).
+    shared_uart : bool
+        One UART for the radio and the bench link, as on the Uno (default): the firmware's
+        demultiplexer then routes bench frames that arrive with the radio bytes
+        (:meth:`radio_in`), as :class:`hil.pty_board.PtyBoard` needs. ``False``: two UARTs, as
+        on the Mega and the PIC32 (radio bytes go straight to the core receiver).
     """
 
-    def __init__(self, cfg: NodeConfig, t0_s: float = 0.0, clock_ppm: float = 0.0) -> None:
+    def __init__(
+        self, cfg: NodeConfig, t0_s: float = 0.0, clock_ppm: float = 0.0, shared_uart: bool = True
+    ) -> None:
         mod = _module(cfg.plant)
         self._ffi, self._lib = mod.ffi, mod.lib
         if (self._lib.WNC_APP_N_MEASURED, self._lib.WNC_APP_N_COMMANDS) != (
@@ -58,13 +69,16 @@ class EmulatedNode:
         self._t = t0_s
         self._sub_s = cfg.sub_s * cfg.tick_hz / self._scale  # T_sub in timeline seconds
         self._next_tick_s = t0_s + self._sub_s
-        self._app = self._ffi.new("wnc_app_t *")
-        rc = self._lib.wnc_app_init(self._app, self._ticks(t0_s))
+        self._node = self._ffi.new("wncn_node_t *")
+        #: the firmware's application state inside the node (read-only; hil/pty_board.py)
+        self._app = self._ffi.addressof(self._node[0], "app")
+        rc = self._lib.wncn_init(self._node, int(shared_uart), self._ticks(t0_s))
         if rc != 0:
-            raise RuntimeError(f"wnc_app_init failed ({rc}): invalid generated configuration")
+            raise RuntimeError(f"firmware start-up failed ({rc}): invalid generated configuration")
         self._frame = self._ffi.new("uint8_t[]", self._lib.WNC_FRAME_MAX_LEN)
         self._len = self._ffi.new("size_t *")
         self._meas = self._ffi.new("float[]", len(cfg.measured))
+        self._acts = self._ffi.new("float[]", len(cfg.commands))
         self._cnt = self._ffi.new("wncn_counters_t *")
         self._n_cmd = len(cfg.commands)
         self._n_meas = len(cfg.measured)
@@ -85,12 +99,10 @@ class EmulatedNode:
         Parameters
         ----------
         frame : bytes
-            Received bytes, passed to the application's radio stream (``wnc_app_on_bytes``,
-            any chunking) stamped with the current firmware tick.
+            Received bytes (any chunking), written into the board's radio UART at the current
+            firmware tick; one pass of the main loop takes them in.
         """
-        self._lib.wnc_app_on_bytes(
-            self._app, _RADIO_STREAM, self._ticks(self._t), frame, len(frame)
-        )
+        self._lib.wncn_radio_in(self._node, self._ticks(self._t), frame, len(frame))
 
     def sensors_in(self, values: list[float] | tuple[float, ...]) -> None:
         """Sensor values at the current instant (the transmitter samples them at cycle start).
@@ -98,10 +110,11 @@ class EmulatedNode:
         Parameters
         ----------
         values : sequence of float
-            One value per measured signal of the node config, in SI units (stored as float32).
+            One value per measured signal of the node config, in SI units (float32 on the
+            bench link, which is lossless for float32).
         """
         self._meas[0 : self._n_meas] = values  # one cffi call (float64 -> float, as item by item)
-        self._lib.wnc_app_set_measured(self._app, self._meas)
+        self._lib.wncn_sensors_in(self._node, self._ticks(self._t), self._meas)
 
     def advance(self, t_s: float) -> NodeOutput:
         """Run the ticks due up to ``t_s`` and return the frames and actuator values.
@@ -118,18 +131,19 @@ class EmulatedNode:
         """
         out = NodeOutput()
         if self._next_tick_s <= t_s + 1e-12:
-            lib, app, ffi = self._lib, self._app, self._ffi
-            frame, flen, command, n_cmd = self._frame, self._len, app.command, self._n_cmd
+            lib, node, ffi = self._lib, self._node, self._ffi
+            frame, flen, acts, n_cmd = self._frame, self._len, self._acts, self._n_cmd
             radio, actuators = out.radio, out.actuators
             t0, sub_s = self._t0, self._sub_s
             while self._next_tick_s <= t_s + 1e-12:
                 t = self._next_tick_s
                 self._t = t
                 now = round((t - t0) * self._scale) % _TICK_MOD  # = self._ticks(t)
-                lib.wnc_app_tick(app, now, frame, flen)
+                if lib.wncn_tick(node, now, frame, flen, acts) != n_cmd:
+                    raise RuntimeError("a node tick sent more than one frame or no full report")
                 if flen[0]:
                     radio.append((t, ffi.buffer(frame, flen[0])[:]))
-                actuators.append((t, tuple(ffi.unpack(command, n_cmd))))
+                actuators.append((t, tuple(ffi.unpack(acts, n_cmd))))
                 self._next_tick_s = t0 + (round((t - t0) / sub_s) + 1) * sub_s
         if t_s > self._t:
             self._t = t_s
@@ -138,7 +152,7 @@ class EmulatedNode:
 
     def status(self) -> NodeStatus:
         """Safe state and downlink counters."""
-        self._lib.wncn_counters(self._app, self._cnt)
+        self._lib.wncn_counters(self._node, self._cnt)
         app = self._app
         key = (app.safe, app.have_complete, self._cnt.incomplete)
         if key != self._status_key:  # NodeStatus is immutable: reuse it while unchanged
@@ -151,11 +165,11 @@ class EmulatedNode:
     def released(self) -> int:
         """Command cycles released so far (``counters()["released"]`` without building a dict;
         the co-simulation engine polls it every tick)."""
-        self._lib.wncn_counters(self._app, self._cnt)
+        self._lib.wncn_counters(self._node, self._cnt)
         return int(self._cnt.released)
 
     def counters(self) -> dict[str, int]:
         """All counters of the node (receiver, decoder, transmitter, application)."""
-        self._lib.wncn_counters(self._app, self._cnt)
+        self._lib.wncn_counters(self._node, self._cnt)
         fields = self._ffi.typeof(self._cnt[0]).fields
         return {name: int(getattr(self._cnt, name)) for name, _ in fields}
