@@ -16,22 +16,25 @@ static bsp_host_t *cur = &default_board;
 /* UART index of a stream: both streams are UART 0 on a shared board. */
 static uint8_t uart(const bsp_host_t *b, uint8_t stream) { return b->shared ? 0u : stream; }
 
+/* Copies in at most two runs (the ring wraps once at most): the co-simulation moves about 100
+ * bytes per node tick through these rings, a visible share of its node time byte by byte. */
 static size_t fifo_put(bsp_host_fifo_t *f, const uint8_t *bytes, size_t n) {
-    size_t k = 0;
-    for (; k < n && f->len < BSP_HOST_FIFO_BYTES; k++) {
-        f->buf[(f->head + f->len) & FIFO_MASK] = bytes[k];
-        f->len++;
-    }
+    const size_t k = n < BSP_HOST_FIFO_BYTES - f->len ? n : BSP_HOST_FIFO_BYTES - f->len;
+    const size_t tail = (size_t)(f->head + f->len) & FIFO_MASK;
+    const size_t first = k < BSP_HOST_FIFO_BYTES - tail ? k : BSP_HOST_FIFO_BYTES - tail;
+    memcpy(&f->buf[tail], bytes, first);
+    memcpy(&f->buf[0], bytes + first, k - first);
+    f->len = (uint16_t)(f->len + k);
     return k;
 }
 
 static size_t fifo_get(bsp_host_fifo_t *f, uint8_t *buf, size_t cap) {
-    size_t k = 0;
-    for (; k < cap && f->len > 0u; k++) {
-        buf[k] = f->buf[f->head];
-        f->head = (uint16_t)((f->head + 1u) & FIFO_MASK);
-        f->len--;
-    }
+    const size_t k = cap < f->len ? cap : f->len;
+    const size_t first = k < BSP_HOST_FIFO_BYTES - f->head ? k : BSP_HOST_FIFO_BYTES - f->head;
+    memcpy(buf, &f->buf[f->head], first);
+    memcpy(buf + first, &f->buf[0], k - first);
+    f->head = (uint16_t)((f->head + k) & FIFO_MASK);
+    f->len = (uint16_t)(f->len - k);
     return k;
 }
 
