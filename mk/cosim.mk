@@ -3,12 +3,16 @@
 # bench-cosim: real-time factor and profile of the co-simulation (make bench).
 # Both need the C binding (binding) and the host build of the firmware app (firmware-node).
 
-.PHONY: demo-run bench-cosim
+.PHONY: demo-run bench-cosim bench-node
 demo-run: binding firmware-node
 	$(VPY) -m emulator.cosim.demo out/demo
 
 bench-cosim: binding firmware-node
 	$(VPY) bench/cosim/bench_cosim.py
 
+# The emulated plant-side node alone: CPU time per 5 ms step (firmware main loop on the host board).
+bench-node: firmware-node
+	$(VPY) bench/cosim/bench_node.py
+
 DEMO_TARGETS  += demo-run
-BENCH_TARGETS += bench-cosim
+BENCH_TARGETS += bench-cosim bench-node
