@@ -14,6 +14,7 @@ the host board ``firmware/host/bsp_host.c`` (wnc_bsp.h driven by the co-simulati
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -23,7 +24,7 @@ from cffi import FFI
 
 from ground.protocol._build import CORE_FLAGS, INCLUDE_DIRS
 
-__all__ = ["APP_CDEF", "build"]
+__all__ = ["APP_CDEF", "build", "node_cdef"]
 
 ROOT = Path(__file__).resolve().parents[2]
 APP = ROOT / "firmware" / "app"
@@ -49,16 +50,27 @@ size_t wnc_app_bench_report(const wnc_app_t *app, uint32_t now, uint8_t *buf, si
 #define WNC_APP_N_MEASURED ...
 #define WNC_APP_N_COMMANDS ...
 #define WNC_FRAME_MAX_LEN ...
-typedef struct {
-    uint32_t released, incomplete, no_done, frames_ok, duplicates, late, bad_crc;
-    uint32_t tx_frames, safe_entries, ticks;
-} wncn_counters_t;
-int wncn_init(wncn_node_t *n, uint8_t shared_uart, uint32_t now);
-void wncn_radio_in(wncn_node_t *n, uint32_t now, const uint8_t *bytes, size_t len);
-void wncn_sensors_in(wncn_node_t *n, uint32_t now, const float *values);
-int wncn_tick(wncn_node_t *n, uint32_t now, uint8_t *frame, size_t *frame_len, float *actuators);
-void wncn_counters(const wncn_node_t *n, wncn_counters_t *out);
 """
+
+
+def node_cdef() -> str:
+    """Return the cdef of the extension: :data:`APP_CDEF` plus the glue's own declarations.
+
+    The counters struct and the ``wncn_*`` prototypes are read from ``_host_node.h`` (cffi strips
+    the comments), so that the header and the cdef cannot drift apart.
+
+    Returns
+    -------
+    str
+        The cdef text.
+    """
+    text = NODE_SOURCE.with_suffix(".h").read_text()
+    struct = r"^typedef struct wncn_counters \{.*?\} wncn_counters_t;"
+    counters = re.search(struct, text, re.M | re.S)
+    if counters is None:
+        raise SystemExit("_host_node.h: wncn_counters_t not found")
+    functions = re.findall(r"^(?:int|void) wncn_\w+\([^;]*\);", text, re.M)
+    return APP_CDEF + counters.group(0) + "\n" + "\n".join(functions) + "\n"
 
 
 def build(plant: str) -> Path:
@@ -76,7 +88,7 @@ def build(plant: str) -> Path:
         subprocess.run([*cmd, "-c", str(src), "-o", str(obj)], check=True)
         objects.append(str(obj))
     ffi = FFI()
-    ffi.cdef(APP_CDEF)
+    ffi.cdef(node_cdef())
     ffi.set_source(
         f"emulator.node._app_{plant}",
         '#include "_host_node.h"\n',
