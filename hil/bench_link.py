@@ -2,17 +2,17 @@
 UART byte stream that carries both radio (MAVLink 2) and bench frames (Arduino Uno).
 
 The frame layout is the firmware's (``firmware/app/wnc_bench.h``): CAN frames (11-bit id, up to
-8 bytes) described by the DBC that :func:`hil.node_config.bench_database` builds, sent on a UART
-as ``0xA5 | id lo | id hi | dlc | data | crc8``. cantools encodes and decodes the payloads; only
-the thin UART framing is written here (no library frames CAN over a UART this way).
+8 bytes) described by the DBC that :func:`ground.protocol.node_config.bench_database` builds,
+sent on a UART as ``0xA5 | id lo | id hi | dlc | data | crc8``. cantools encodes and decodes the
+payloads; only the thin UART framing is written here (no library frames CAN over a UART this way).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from emulator.node.interface import NodeStatus
-from hil.node_config import (
+from ground.node.interface import NodeStatus
+from ground.protocol.node_config import (
     BENCH_ACTUATOR_BASE_ID,
     BENCH_SENSOR_BASE_ID,
     BENCH_STATUS_ID,
@@ -70,7 +70,8 @@ def frame(can_id: int, data: bytes) -> bytes:
     Parameters
     ----------
     can_id : int
-        11-bit CAN identifier of the message (from :func:`hil.node_config.bench_database`).
+        11-bit CAN identifier of the message (from
+        :func:`ground.protocol.node_config.bench_database`).
     data : bytes
         Payload, at most 8 bytes (the dlc is its length).
 
@@ -101,7 +102,8 @@ class BenchCodec:
     Parameters
     ----------
     cfg : NodeConfig
-        Node description; its DBC (:func:`hil.node_config.bench_database`) defines the frames.
+        Node description; its DBC (:func:`ground.protocol.node_config.bench_database`) defines
+        the frames.
     """
 
     def __init__(self, cfg: NodeConfig) -> None:

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from emulator.node.ideal_loop import run_loop
-from emulator.node.interface import NodeOutput
+from ground.node.interface import NodeOutput
+from ground.protocol.node_config import NodeConfig, load_node_config
 from hil.board_node import BoardNode, firmware_elf
-from hil.node_config import NodeConfig, load_node_config
 
 __all__ = [
     "IRQ_RESPONSE_CYCLES",
@@ -88,7 +88,7 @@ class WarmupMark:
         return getattr(self._node, name)
 
     def advance(self, t_s: float) -> NodeOutput:
-        """Advance the node to ``t_s`` (see :class:`~emulator.node.interface.PlantSideNode`)."""
+        """Advance the node to ``t_s`` (see :class:`~ground.node.interface.PlantSideNode`)."""
         if self.cycle is None and t_s >= self._t0_s:
             out = self._node.advance(self._t0_s)
             board = self._node.board

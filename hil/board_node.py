@@ -10,11 +10,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from emulator.node.interface import NodeOutput
+from ground.node.interface import NodeOutput
+from ground.protocol.node_config import NodeConfig
 from hil.avr_board import AvrBoard
 from hil.bench_link import BenchCodec, StreamSplitter, unwrap_count
 from hil.flash import BOARDS
-from hil.node_config import NodeConfig
 
 __all__ = ["BoardNode", "firmware_elf"]
 

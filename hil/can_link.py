@@ -2,8 +2,8 @@
 
 The bench frames are CAN frames already (``firmware/app/wnc_bench.h``): SENSORS_k (0x100 + k,
 host → board), ACTUATORS_k (0x200 + k, board → host) and STATUS (0x300), each described by the
-DBC that :func:`hil.node_config.bench_database` builds; cantools encodes and decodes their
-payloads. On CAN the UART framing (0xA5, crc8) is not used: the bus has its own.
+DBC that :func:`ground.protocol.node_config.bench_database` builds; cantools encodes and decodes
+their payloads. On CAN the UART framing (0xA5, crc8) is not used: the bus has its own.
 
 :class:`CanBench` is the bus end; :class:`CanBoardNode` combines it with a serial radio port
 (:class:`hil.serial_link.SerialStream`) into a real-time plant-side node for boards whose bench
@@ -18,7 +18,7 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
-from hil.node_config import BENCH_SENSOR_BASE_ID, NodeConfig, bench_database
+from ground.protocol.node_config import BENCH_SENSOR_BASE_ID, NodeConfig, bench_database
 from hil.realtime import HilLinkError, Item, RealtimeBoardNode, WallClock
 from hil.serial_link import FIRST_DATA_TIMEOUT_S, SerialStream
 
@@ -54,7 +54,8 @@ class CanBench:
     bitrate : int, optional
         Bit rate for interfaces that set it on open (socketcan takes it from ``ip link``).
     dbc_out : str or Path, optional
-        Also write the bench DBC there (the same text as ``python -m hil.node_config dbc``).
+        Also write the bench DBC there (the same text as
+        ``python -m ground.protocol.node_config dbc``).
     now_fn : callable
         Monotonic clock the received frames are stamped with on arrival.
 
@@ -65,7 +66,7 @@ class CanBench:
 
     Examples
     --------
-    >>> from hil.node_config import load_node_config
+    >>> from ground.protocol.node_config import load_node_config
     >>> bench = CanBench(load_node_config("quadrotor"), "doc", "virtual")
     >>> [hex(i) for i, _ in bench.sensor_messages([0.1, 1.0, 0.0, 0.0, 0.0, 0.0])]
     ['0x100', '0x101', '0x102']

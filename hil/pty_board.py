@@ -26,9 +26,9 @@ import time
 import tty
 
 from emulator.node.emulated import EmulatedNode
-from emulator.node.interface import NodeOutput
+from ground.node.interface import NodeOutput
+from ground.protocol.node_config import BENCH_SENSOR_BASE_ID, NodeConfig, bench_database
 from hil.bench_link import StreamSplitter
-from hil.node_config import BENCH_SENSOR_BASE_ID, NodeConfig, bench_database
 
 __all__ = ["PtyBoard"]
 
@@ -53,7 +53,7 @@ class PtyBoard:
 
     Examples
     --------
-    >>> from hil.node_config import load_node_config
+    >>> from ground.protocol.node_config import load_node_config
     >>> with PtyBoard(load_node_config("quadrotor")) as board:
     ...     board.port.startswith("/dev/")
     True

@@ -22,9 +22,9 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, Protocol
 
-from emulator.node.interface import NodeOutput
+from ground.node.interface import NodeOutput
+from ground.protocol.node_config import NodeConfig
 from hil.bench_link import BenchCodec, unwrap_count
-from hil.node_config import NodeConfig
 
 __all__ = [
     "BenchAssembler",
@@ -324,7 +324,7 @@ class FrameSource(Protocol):
 
 
 class RealtimeBoardNode:
-    """A real board as a :class:`emulator.node.interface.PlantSideNode`, in real time.
+    """A real board as a :class:`ground.node.interface.PlantSideNode`, in real time.
 
     ``advance(t_s)`` waits until ``t_s`` seconds since the start (host monotonic clock), then
     returns the radio frames (stamped with their arrival instant) and the actuator values

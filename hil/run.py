@@ -5,11 +5,12 @@
   sampling instant, released once per uplink cycle), a command ramp down (the delayed quadratic
   reconstruction reproduces a ramp exactly, so the applied values must be the ramp delayed by a
   constant ``3·C`` plus the link latency). Returns the table of checks.
-* :func:`closed_loop` — a scenario of :mod:`emulator.cosim.scenarios` (quadrotor climb of §5.4,
-  crane steps of §3.2.11) with the board as the plant-side node (the scenarios' ``node_factory``
-  hook): the co-simulation engine runs the plant emulator, the two radio networks and the ground
-  station, paced by the board's real time; the scenario's own metrics and comparison with the
-  thesis's linear closed loop, plus the bridge's real-time statistics.
+* :func:`closed_loop` — a co-simulation scenario (quadrotor climb of §5.4, crane steps of
+  §3.2.11), handed in by the caller, with the board as the plant-side node (the scenarios'
+  ``node_factory`` hook): the co-simulation engine runs the plant emulator, the two radio
+  networks and the ground station, paced by the board's real time; the scenario's own metrics and
+  comparison with the thesis's linear closed loop, plus the bridge's real-time statistics. This
+  module does not import the co-simulation: boards are below it (docs/architecture.md).
 """
 
 from __future__ import annotations
@@ -20,12 +21,11 @@ from typing import Any
 
 import numpy as np
 
-from emulator.node.interface import PlantSideNode
-from hil.node_config import NodeConfig
+from ground.node.interface import PlantSideNode
+from ground.protocol.node_config import NodeConfig
 from hil.realtime import realtime_section
 
 __all__ = [
-    "CLOSED_LOOP_SCENARIOS",
     "closed_loop",
     "frames_whole",
     "link_check",
@@ -54,9 +54,6 @@ _COMPLETE_FRACTION = 0.8
 _ON_RAMP_FRACTION = 0.9
 
 Progress = Callable[[float], None] | None
-
-#: Scenarios :func:`closed_loop` knows: plant of each.
-CLOSED_LOOP_SCENARIOS = {"quadrotor-climb": "quadrotor", "crane-steps": "crane"}
 
 
 class _Paced:
@@ -356,7 +353,8 @@ def link_check(
 def closed_loop(
     connect: Callable[[], Any],
     cfg: NodeConfig,
-    scenario: str,
+    scenario: Callable[..., dict[str, Any]],
+    warmup_s: float,
     duration_s: float | None = None,
     out_dir: Path | None = None,
     seed: int = 1,
@@ -364,9 +362,9 @@ def closed_loop(
 ) -> dict[str, Any]:
     """Run a closed-loop scenario in real time with a board as the plant-side node.
 
-    The scenario is the co-simulation's own (:data:`emulator.cosim.scenarios.SCENARIOS`, the
-    same plant, controller, radios, reference and metrics as ``wnc sim``), given the board
-    through its ``node_factory`` hook.
+    The scenario is the co-simulation's own (the same plant, controller, radios, reference and
+    metrics as ``wnc sim``), given the board through its ``node_factory`` hook; the caller
+    (``wnc hil run``) looks it up and checks that it is for the image's plant.
 
     Parameters
     ----------
@@ -376,8 +374,11 @@ def closed_loop(
         does not eat into the real-time run.
     cfg : NodeConfig
         Node description of the board's image (its plant must be the scenario's).
-    scenario : str
-        ``"quadrotor-climb"`` or ``"crane-steps"``.
+    scenario : callable
+        The scenario, ``scenario(out_dir, seed=, duration_s=, write=, progress=,
+        node_factory=)`` returning ``metrics``, ``table`` and ``out_dir``.
+    warmup_s : float
+        The scenario's warm-up before the release, in s (the safe-state count starts there).
     duration_s : float, optional
         Horizon after release (default: the scenario's).
     out_dir : pathlib.Path, optional
@@ -396,25 +397,12 @@ def closed_loop(
 
     Raises
     ------
-    ValueError
-        Unknown scenario, or a node description for another plant.
     hil.realtime.HilLinkError
         If the link fails during the run.
     """
     from contextlib import ExitStack
 
-    from emulator.cosim.controllers import scenario_data
-    from emulator.cosim.scenarios import SCENARIOS
-
-    if scenario not in CLOSED_LOOP_SCENARIOS:
-        known = ", ".join(CLOSED_LOOP_SCENARIOS)
-        raise ValueError(f"unknown scenario {scenario!r}; known: link, {known}")
-    if CLOSED_LOOP_SCENARIOS[scenario] != cfg.plant:
-        raise ValueError(
-            f"scenario {scenario} needs a {CLOSED_LOOP_SCENARIOS[scenario]} image, the node "
-            f"description is for {cfg.plant}"
-        )
-    t_rel = float(scenario_data()["warmup"])  # the scenarios' warm-up before the release
+    t_rel = float(warmup_s)
     nodes: list[Any] = []
     paced: list[_Paced] = []
     with ExitStack() as stack:
@@ -430,7 +418,7 @@ def closed_loop(
             paced.append(_Paced(node, 1.0, None, t_from_s=t_rel + t0_s))
             return paced[-1]
 
-        result = SCENARIOS[scenario](
+        result = scenario(
             out_dir if out_dir is not None else Path("."),
             seed=seed,
             duration_s=duration_s,

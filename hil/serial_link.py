@@ -24,9 +24,9 @@ import time
 from collections import deque
 from typing import Any
 
+from ground.protocol.node_config import NodeConfig
 from hil.bench_link import BenchCodec, StreamSplitter
 from hil.flash import BOARDS
-from hil.node_config import NodeConfig
 from hil.realtime import HilLinkError, Item, RealtimeBoardNode, WallClock
 
 __all__ = ["FIRST_DATA_TIMEOUT_S", "SerialBoardNode", "SerialStream", "open_serial"]
@@ -231,7 +231,7 @@ class SerialBoardNode(RealtimeBoardNode):
 
     Examples
     --------
-    >>> from hil.node_config import load_node_config
+    >>> from ground.protocol.node_config import load_node_config
     >>> SerialBoardNode(load_node_config("quadrotor"), "/dev/nonexistent")
     Traceback (most recent call last):
     ...

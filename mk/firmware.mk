@@ -19,13 +19,13 @@ FW_AVR_LDFLAGS := -Wl,--gc-sections
 fw_mcu_uno      := atmega328p
 fw_mcu_mega2560 := atmega2560
 
-$(FW_BUILD)/%/wnc_app_config.h: firmware/config/%.toml hil/node_config.py $(SETUP_STAMP)
+$(FW_BUILD)/%/wnc_app_config.h: firmware/config/%.toml ground/protocol/node_config.py $(SETUP_STAMP)
 	@mkdir -p $(@D)
-	$(VPY) -m hil.node_config header $< $@
+	$(VPY) -m ground.protocol.node_config header $< $@
 
-$(FW_BUILD)/%/bench.dbc: firmware/config/%.toml hil/node_config.py $(SETUP_STAMP)
+$(FW_BUILD)/%/bench.dbc: firmware/config/%.toml ground/protocol/node_config.py $(SETUP_STAMP)
 	@mkdir -p $(@D)
-	$(VPY) -m hil.node_config dbc $< $@
+	$(VPY) -m ground.protocol.node_config dbc $< $@
 
 # $(1) board, $(2) plant, $(3) suffix ("" or -hil), $(4) WNC_APP_HIL value
 define fw_avr_image

@@ -1,5 +1,5 @@
 # mk/plants.mk — plant batch-simulation benchmark (issue 3): the delay simulator
-# (emulator/plants/simulator.py) vs a solve_ivp loop, open loop, crane and quadrotor, batch 1 and
+# (plants/simulator.py) vs a solve_ivp loop, open loop, crane and quadrotor, batch 1 and
 # 400, measured in the same run. Figures go to docs/benchmarks.md, section "Plant batch simulation".
 
 .PHONY: bench-plants

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from emulator.plants.params import load_params
+from plants.params import load_params
 
 
 def test_loader_keeps_provenance_and_rejects_missing_source(tmp_path: Path) -> None:

@@ -44,10 +44,10 @@ def _time(rc, q: int, p: int) -> dict[str, float]:
 
 
 def main() -> dict[str, dict[str, float]]:
-    from emulator.plants.registry import get_plant
     from ground.controller.decoupling import DelayedPlant, lag_shape, precompensator_delay_rational
     from ground.controller.design.crane import design
     from ground.controller.runtime import RuntimeController, realize_delay_rational
+    from plants.registry import get_plant
 
     cf, _ = design()
     crane = RuntimeController.from_controller_file(cf)

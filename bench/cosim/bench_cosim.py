@@ -41,9 +41,9 @@ def _loop(name: str):
     from emulator.cosim.controllers import crane_loop, quadrotor_loop, scenario_data
     from emulator.cosim.loop import run_loop
     from emulator.cosim.scenarios import half_step_samples, quadrotor_command
-    from emulator.plants.disturbances import quadrotor_random_air
-    from emulator.plants.registry import get_plant
-    from hil.node_config import load_node_config
+    from ground.protocol.node_config import load_node_config
+    from plants.disturbances import quadrotor_random_air
+    from plants.registry import get_plant
 
     d = scenario_data()
     T = DURATIONS_S[name]

@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 
 
 def _link(kind: str, duration_s: float) -> dict[str, Any]:
-    from hil.node_config import load_node_config
+    from ground.protocol.node_config import load_node_config
     from hil.pty_board import PtyBoard
     from hil.run import link_check
 

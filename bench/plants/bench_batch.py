@@ -2,7 +2,7 @@
 
 For each plant (by registry name; default the tower crane and the quadrotor, those registered):
 trim point from ``plant.trim()`` (packaged defaults), ``dt`` from
-:func:`~emulator.plants.sim_step.suggest_step` (made to divide the plant's delays if it declares
+:func:`~plants.sim_step.suggest_step` (made to divide the plant's delays if it declares
 ``delays_s``), seeded random bounded smooth inputs around ``ū`` (a sum of sinusoids per channel,
 |u − ū| <= amplitude), the same scenarios for both methods, measured **in the same run**:
 
@@ -33,10 +33,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from emulator.plants.base import OperatingPoint, Plant
-from emulator.plants.registry import PLANTS, get_plant
-from emulator.plants.sim_step import suggest_step
-from emulator.plants.simulator import simulate
+from plants.base import OperatingPoint, Plant
+from plants.registry import PLANTS, get_plant
+from plants.sim_step import suggest_step
+from plants.simulator import simulate
 
 Array = NDArray[np.float64]
 

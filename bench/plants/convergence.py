@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.polynomial import Polynomial
 
-from emulator.plants.sim_linear import LinearPlant
-from emulator.plants.simulator import simulate
+from plants.sim_linear import LinearPlant
+from plants.simulator import simulate
 
 HORIZON = 8
 DTS_S = [1 / 8, 1 / 16, 1 / 32, 1 / 64]

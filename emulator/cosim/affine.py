@@ -15,7 +15,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.plants.base import LinearModel, OperatingPoint, Plant
+from plants.base import LinearModel, OperatingPoint, Plant
 
 __all__ = ["AffinePlant"]
 

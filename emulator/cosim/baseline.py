@@ -8,8 +8,8 @@ delay of each signal varies between the network delay and the network delay plus
 period. Frames are encoded and decoded by the C codec (``wnc_codec``); their ``cycle`` field
 counts rounds, ``slot`` names the signal.
 
-Both nodes have the interface of :class:`emulator.node.interface.PlantSideNode`; the ground node
-runs the same controller runtime as :class:`~emulator.cosim.ground_node.GroundNode`.
+Both nodes have the interface of :class:`ground.node.interface.PlantSideNode`; the ground node
+runs the same controller runtime as :class:`~ground.node.ground_node.GroundNode`.
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from emulator.cosim.delays import summary_stats
-from emulator.cosim.ground_node import GroundLog, link_configs
-from emulator.node.interface import NodeOutput, NodeStatus
+from ground.node.ground_node import GroundLog, link_configs
+from ground.node.interface import NodeOutput, NodeStatus
 from ground.protocol.core import Decoder, Frame, FrameKind, LinkConfig, encode_frame
-from hil.node_config import NodeConfig
+from ground.protocol.node_config import NodeConfig
 
 __all__ = ["BaselineGround", "BaselinePlantNode"]
 
@@ -188,7 +188,7 @@ class BaselineGround:
 
     Notes
     -----
-    The same parameters as :class:`~emulator.cosim.ground_node.GroundNode` without ``mode`` and
+    The same parameters as :class:`~ground.node.ground_node.GroundNode` without ``mode`` and
     ``record``: there is no reconstruction, and the per-tick log (:attr:`log`) is always kept.
     """
 

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from emulator.plants.base import LinearModel, OperatingPoint
-from hil.node_config import NodeConfig
+from ground.protocol.node_config import NodeConfig
+from plants.base import LinearModel, OperatingPoint
 
 __all__ = [
     "DATA_PATH",
@@ -219,8 +219,8 @@ def quadrotor_precompensator(
 @lru_cache(maxsize=4)
 def quadrotor_loop(cfg: NodeConfig) -> LoopDesign:
     """The §5.4 quadrotor loop at the horizontal-cruise trim (see module docstring; cached)."""
-    from emulator.plants.registry import get_plant
     from ground.controller.design.quadrotor import QuadrotorDesign
+    from plants.registry import get_plant
 
     d = scenario_data()
     plant = get_plant("quadrotor")
@@ -286,8 +286,8 @@ def _from_controller_file(
 def robot_loop(cfg: NodeConfig, x_m: float, z_m: float) -> LoopDesign:
     """The §4.4 robot loop (:func:`ground.controller.design.robot.design`, printed K) at the
     rest position ``(x_m, z_m)``; delays from the protocol (0.12 s commands, 0.21 s ψ)."""
-    from emulator.plants.registry import get_plant
     from ground.controller.design.robot import design
+    from plants.registry import get_plant
 
     tau_u, tau_psi = link_delays_s(cfg)
     trim = {"x_m": x_m, "z_m": z_m}
@@ -306,8 +306,8 @@ def crane_loop(cfg: NodeConfig, zoh: bool = False) -> LoopDesign:
 
     ``zoh``: designed for the delays of ZOH reconstruction (one cycle per direction).
     """
-    from emulator.plants.registry import get_plant
     from ground.controller.design.crane import design
+    from plants.registry import get_plant
 
     tau_u, tau_psi = link_delays_s(cfg, zoh)
     # Chapter 3 calls the measurement delay τ1 and the actuation delay τ2 (eq. 3.9).

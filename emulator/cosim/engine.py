@@ -13,7 +13,7 @@ One step ``[t_j, t_j + dt)`` (``dt`` divides ``T_s / r_p``, so node ticks fall o
 5. the plant is integrated over the step (classical RK4) with the actuators held at the node's
    latest value (as PWM holds a duty cycle between ticks) and the disturbance ``ξ(t)``.
 
-The nodes only need the :class:`emulator.node.interface.PlantSideNode` interface, so the
+The nodes only need the :class:`ground.node.interface.PlantSideNode` interface, so the
 emulated firmware (:class:`emulator.node.emulated.EmulatedNode`) and the board in the loop
 (:class:`hil.board_node.BoardNode`) are interchangeable. A node output stamped before the radio's
 current instant (possible only for a board, whose frames leave the UART between grid points) is
@@ -38,9 +38,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.node.interface import NodeOutput
-from emulator.plants.base import Plant
 from emulator.radio import RadioNetwork
+from ground.node.interface import NodeOutput
+from plants.base import Plant
 
 __all__ = ["GROUND_NODE", "PLANT_NODE", "Cosim", "CosimResult"]
 
@@ -112,7 +112,7 @@ class Cosim:
     Parameters
     ----------
     plant : Plant
-        Plant integrated by RK4 (nonlinear or :class:`~emulator.plants.sim_linear.LinearPlant`).
+        Plant integrated by RK4 (nonlinear or :class:`~plants.sim_linear.LinearPlant`).
     x0 : array_like
         Initial state.
     plant_node, ground_node : object

@@ -17,9 +17,9 @@ from numpy.typing import ArrayLike, NDArray
 from emulator.cosim.controllers import LoopDesign, runtime
 from emulator.cosim.delays import cycle_sample_times, fitted_delay_s, link_report
 from emulator.cosim.engine import GROUND_NODE, PLANT_NODE, Cosim, CosimResult
-from emulator.cosim.ground_node import GroundNode
-from emulator.plants.base import Plant
-from hil.node_config import NodeConfig
+from ground.node.ground_node import GroundNode
+from ground.protocol.node_config import NodeConfig
+from plants.base import Plant
 
 __all__ = ["LoopRun", "radio_networks", "run_counters", "run_loop", "scheme_delays"]
 
@@ -158,7 +158,7 @@ def run_loop(
         delays (one cycle per direction).
     node_factory : callable, optional
         ``node_factory(cfg, t0_s)`` returns the plant-side node (any
-        :class:`~emulator.node.interface.PlantSideNode`, e.g. a
+        :class:`~ground.node.interface.PlantSideNode`, e.g. a
         :class:`hil.board_node.BoardNode` for a board in the loop); default: the emulated
         firmware (:class:`~emulator.node.emulated.EmulatedNode`).
     progress : callable, optional

@@ -3,7 +3,7 @@
 The loop of ch. 2 is not of the ``K``/``G`` form of :mod:`emulator.cosim.controllers`: the inner
 controller (2.2) is bilinear in the delayed states. So this module has its own thin loop on top
 of :class:`emulator.cosim.engine.Cosim` (the public engine, unchanged): the ground node
-(:class:`emulator.cosim.ground_node.GroundNode`) runs :class:`PMSMSpeedController` — the PI of
+(:class:`ground.node.ground_node.GroundNode`) runs :class:`PMSMSpeedController` — the PI of
 eq. 2.6 producing ``w_q`` from the reconstructed speed, then eq. 2.2 producing ``u_d, u_q`` from
 the reconstructed ``(i_d, i_q, ω)`` — and the plant-side node is the firmware application
 (``firmware/config/pmsm.toml``: three states up, two voltages down).
@@ -17,11 +17,11 @@ of §2.4. :func:`pmsm_margins` re-checks the outer PI for that delay.
 References run alongside (same controller, ticking at the node tick ``T_s/r_p``, same load):
 
 * *ideal delays*: the nonlinear plant with exact constant delays ``τ_u``, ``τ_ψ`` and no
-  reconstruction (delay simulator :func:`emulator.plants.simulator.simulate`);
+  reconstruction (delay simulator :func:`plants.simulator.simulate`);
 * *delayless*: the same without delay (the "non-networking case" of §2.4).
 
 Scenario inputs are in ``data/pmsm_scenario.toml``; plant parameters in
-``emulator/plants/data/pmsm.toml``.
+``plants/data/pmsm.toml``.
 """
 
 from __future__ import annotations
@@ -73,15 +73,15 @@ def pmsm_plant(psi_r: float | None = None) -> Any:
     ----------
     psi_r : float, optional
         Magnet flux ``ψ_r`` in N m/A (= V s/rad); ``None`` keeps the value of
-        ``emulator/plants/data/pmsm.toml``.
+        ``plants/data/pmsm.toml``.
 
     Returns
     -------
     PMSM
-        :class:`emulator.plants.pmsm.PMSM` with those parameters.
+        :class:`plants.pmsm.PMSM` with those parameters.
     """
-    from emulator.plants.params import load_params
-    from emulator.plants.pmsm import PMSM
+    from plants.params import load_params
+    from plants.pmsm import PMSM
 
     params = load_params("pmsm")
     return PMSM(params if psi_r is None else params.replace(psi_r=float(psi_r)))
@@ -120,10 +120,10 @@ class PMSMSpeedController:
     ``step(psi, cmd)`` takes the received (delayed) ``ψ = [i_d, i_q, ω]`` and the commands
     ``[r, w_d]``; ``e = r − ω``, ``w_q = f_p e + f_i χ`` (``χ`` the integral of ``e``, forward
     Euler, starting at 0: the motor at rest with ``w_q = 0``), and returns ``[u_d, u_q]`` of
-    eq. 2.2 (:meth:`emulator.plants.pmsm.PMSM.inner_controller`). The PI acts on absolute
+    eq. 2.2 (:meth:`plants.pmsm.PMSM.inner_controller`). The PI acts on absolute
     values; it is the deviation form of (2.6) with the integrator started at ``−w̄_q/f_i``.
 
-    It has the controller interface of :class:`~emulator.cosim.ground_node.GroundNode`
+    It has the controller interface of :class:`~ground.node.ground_node.GroundNode`
     (``step(psi_dev, omega) -> du``) when the ground node is given ``ψ̄ = 0`` and ``ū = 0``.
 
     Parameters
@@ -331,8 +331,8 @@ def run_pmsm_loop(
     PMSMRun
     """
     from emulator.cosim.engine import Cosim
-    from emulator.cosim.ground_node import GroundNode
     from emulator.cosim.loop import radio_networks, run_counters, scheme_delays
+    from ground.node.ground_node import GroundNode
 
     up, down = radio_networks(seed, distance_m, radio_params)
     ctrl = _controller(plant, d, cfg.sub_s)
@@ -388,7 +388,7 @@ def run_ideal(
 
     The controller samples every ``tick_s`` (as the ground node) and holds its output; the
     plant receives it ``τ_u`` later and the controller sees ``ψ(t − τ_ψ)``
-    (:func:`emulator.plants.simulator.simulate`, RK4 at ``dt_s``).
+    (:func:`plants.simulator.simulate`, RK4 at ``dt_s``).
 
     Parameters
     ----------
@@ -406,9 +406,9 @@ def run_ideal(
 
     Returns
     -------
-    emulator.plants.simulator.SimResult
+    plants.simulator.SimResult
     """
-    from emulator.plants.simulator import simulate
+    from plants.simulator import simulate
 
     ctrl = _controller(plant, d, tick_s)
     ref = pmsm_reference(d)
@@ -456,7 +456,7 @@ def tracking_metrics(t: Array, omega: Array, r: Array) -> dict[str, float]:
 
 def _load_signals(plant: Any, seed: int, T: float, dt: float) -> tuple[Any, Array]:
     from emulator.cosim.scenarios import half_step_samples
-    from emulator.plants.disturbances import pmsm_random_load
+    from plants.disturbances import pmsm_random_load
 
     sig = pmsm_random_load(plant.params, seed, T + dt, dt)
     return sig, half_step_samples(sig, T, dt)
@@ -506,7 +506,7 @@ def pmsm_speed(
     """
     from emulator.cosim.controllers import link_delays_s, scenario_data
     from emulator.cosim.output import split_samples
-    from hil.node_config import load_node_config
+    from ground.protocol.node_config import load_node_config
 
     d = scenario_inputs()
     common = scenario_data()

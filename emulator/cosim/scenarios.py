@@ -3,7 +3,7 @@
 Each scenario runs the nonlinear plant in the loop with the emulated firmware, the two radio
 networks and the ground node, compares it with the *linear closed loop* of the thesis (linear
 approximant, ideal constant delays τ_1, τ_2, the same controller runtime and inputs; computed by
-the delay simulator :func:`emulator.plants.simulator.simulate`), and writes a folder with PNG
+the delay simulator :func:`plants.simulator.simulate`), and writes a folder with PNG
 figures, ``trace.npz`` / ``trace.csv`` and ``metrics.json`` (:mod:`emulator.cosim.output`).
 
 * ``quadrotor-climb`` (§5.4, Figs 5.1–5.8): climbing command ``δω_i = α_i(1 − 2e^{−5t} +
@@ -12,7 +12,7 @@ figures, ``trace.npz`` / ``trace.csv`` and ``metrics.json`` (:mod:`emulator.cosi
   eq. 3.6 between nonlinear and linear closed loops; optionally the delayless controller
   G(s, 1, 1) for the §3.2.11 comparison.
 
-Inputs are in ``data/scenarios.toml``; plant parameters in ``emulator/plants/data``.
+Inputs are in ``data/scenarios.toml``; plant parameters in ``plants/data``.
 """
 
 from __future__ import annotations
@@ -118,7 +118,7 @@ def linear_reference(
     dt_s : float
         Integration step and controller tick, in s.
     xi_dev_fn : callable, optional
-        Disturbance as a deviation ``δξ`` (a signal of :mod:`emulator.plants.simulator`
+        Disturbance as a deviation ``δξ`` (a signal of :mod:`plants.simulator`
         conventions); ``None``: no disturbance.
     delayless : bool
         Use the delayless controller ``G(s, 1, 1)`` (:func:`~emulator.cosim.controllers.runtime`);
@@ -126,11 +126,11 @@ def linear_reference(
 
     Returns
     -------
-    emulator.plants.simulator.SimResult
+    plants.simulator.SimResult
         In deviations ``δx`` from the operating point.
     """
-    from emulator.plants.sim_linear import LinearPlant
-    from emulator.plants.simulator import simulate
+    from plants.sim_linear import LinearPlant
+    from plants.simulator import simulate
 
     ctrl = runtime(loop, dt_s, delayless=delayless)
 
@@ -187,7 +187,7 @@ def half_step_samples(sig: Any, duration_s: float, dt_s: float) -> Array:
 
     Parameters
     ----------
-    sig : emulator.plants.disturbances.SampledSignal
+    sig : plants.disturbances.SampledSignal
         Linearly interpolated (or held) sampled signal.
     duration_s, dt_s : float
         Horizon and plant step.
@@ -298,9 +298,9 @@ def quadrotor_climb(
         ``metrics`` (JSON-able), ``table`` (rows metric/ours/thesis), ``out_dir``.
     """
     from emulator.cosim.controllers import quadrotor_loop
-    from emulator.plants.disturbances import quadrotor_random_air
-    from emulator.plants.registry import get_plant
-    from hil.node_config import load_node_config
+    from ground.protocol.node_config import load_node_config
+    from plants.disturbances import quadrotor_random_air
+    from plants.registry import get_plant
 
     d = scenario_data()
     cfg = load_node_config("quadrotor")
@@ -464,13 +464,13 @@ def crane_forces(plant: Any, x: Array, w: Array) -> Array:
 
     ``u_i = (f_P + γ f_D) e_i + f_I γ χ_i1 + (f_I − γ² f_D) χ_i2`` with ``e = (w_1 − x_6,
     w_2 − x_2, w_3 − x_5)`` (READING.md, chapter 3; the same expression as
-    ``emulator/plants/crane/derive.py``, which does not export it).
+    ``plants/crane/derive.py``, which does not export it).
 
     Parameters
     ----------
     plant : Crane
         The crane; its parameters give the PID gains
-        (:func:`~emulator.plants.crane.gains.pid_gains`).
+        (:func:`~plants.crane.gains.pid_gains`).
     x : ndarray, shape (n, 16)
         Crane states (indices from 0: ``x_6`` is column 5, the PID integrator states
         ``χ_i1, χ_i2`` columns 10 … 15).
@@ -482,7 +482,7 @@ def crane_forces(plant: Any, x: Array, w: Array) -> Array:
     ndarray, shape (n, 3)
         Arm torque (N m), trolley force (N) and cable force (N).
     """
-    from emulator.plants.crane.gains import pid_gains
+    from plants.crane.gains import pid_gains
 
     g = pid_gains(plant.params)
     e = np.stack([w[:, 0] - x[:, 5], w[:, 1] - x[:, 1], w[:, 2] - x[:, 4]], axis=1)
@@ -539,9 +539,9 @@ def crane_steps(
         ``metrics``, ``table``, ``out_dir``.
     """
     from emulator.cosim.controllers import crane_loop
-    from emulator.plants.crane.accuracy import norm_ratio_percent
-    from emulator.plants.registry import get_plant
-    from hil.node_config import load_node_config
+    from ground.protocol.node_config import load_node_config
+    from plants.crane.accuracy import norm_ratio_percent
+    from plants.registry import get_plant
 
     d = scenario_data()
     cfg = load_node_config("crane")
@@ -685,7 +685,7 @@ def _crane_delayless(
     response (the linear loop with the delay-dependent controller and ideal delays), and the
     thesis's "x % smaller" is ``100·(1 − p_dd / p_dl)``.
     """
-    from emulator.plants.crane.accuracy import norm_ratio_percent
+    from plants.crane.accuracy import norm_ratio_percent
 
     run_dl = run_loop(loop, cfg, plant, loop.op.x, omega, T, dt, delayless=True, **common)
     p_dd = norm_ratio_percent(y_nl, ref.y, loop.op.y, t)
@@ -1007,9 +1007,9 @@ def robot_path(
         For an unknown ``path``.
     """
     from emulator.cosim.controllers import robot_loop
-    from emulator.plants.disturbances import robot_random_forces
-    from emulator.plants.registry import get_plant
-    from hil.node_config import load_node_config
+    from ground.protocol.node_config import load_node_config
+    from plants.disturbances import robot_random_forces
+    from plants.registry import get_plant
 
     d = scenario_data()
     cfg = load_node_config(str(d["robot_node"]))
@@ -1167,5 +1167,12 @@ SCENARIOS: dict[str, Callable[..., dict[str, Any]]] = {
     "quadrotor-contours": quadrotor_contours,
     "robot-meander": lambda out_dir, **kw: robot_path(out_dir, "meander", **kw),
     "robot-spiral": lambda out_dir, **kw: robot_path(out_dir, "spiral", **kw),
-    "pmsm-speed": lambda o, **kw: __import__("emulator.cosim.pmsm").cosim.pmsm.pmsm_speed(o, **kw),
+    "pmsm-speed": lambda out_dir, **kw: _pmsm_speed(out_dir, **kw),
 }
+
+
+def _pmsm_speed(out_dir: Path, **kw: Any) -> dict[str, Any]:
+    # emulator.cosim.pmsm uses this module's helpers: imported at call time
+    from emulator.cosim.pmsm import pmsm_speed
+
+    return pmsm_speed(out_dir, **kw)

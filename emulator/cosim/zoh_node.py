@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from emulator.cosim.ground_node import link_configs
-from emulator.node.interface import NodeOutput, NodeStatus
+from ground.node.ground_node import link_configs
+from ground.node.interface import NodeOutput, NodeStatus
 from ground.protocol.core import Mode, Receiver, Reconstructor, Transmitter
-from hil.node_config import NodeConfig
+from ground.protocol.node_config import NodeConfig
 
 __all__ = ["ZohPlantNode"]
 

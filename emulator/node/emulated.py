@@ -12,8 +12,8 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from emulator.node.interface import NodeOutput, NodeStatus
-from hil.node_config import NodeConfig
+from ground.node.interface import NodeOutput, NodeStatus
+from ground.protocol.node_config import NodeConfig
 
 __all__ = ["EmulatedNode"]
 

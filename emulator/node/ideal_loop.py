@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from emulator.node.interface import NodeOutput, NodeStatus, PlantSideNode
+from ground.node.interface import NodeOutput, NodeStatus, PlantSideNode
 from ground.protocol.core import LinkConfig, Receiver, Released, Transmitter
-from hil.node_config import NodeConfig
+from ground.protocol.node_config import NodeConfig
 
 __all__ = ["LoopRecord", "actuator_arrays", "run_loop"]
 

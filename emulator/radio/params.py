@@ -1,7 +1,7 @@
 """Radio parameters: one frozen dataclass loaded from ``data/truetime_default.toml``.
 
 The file keeps one table per parameter with ``value``, ``unit``, ``source`` and an optional
-``note`` (same format as the plant files, see :mod:`emulator.plants.params`). The dataclass adds
+``note`` (same format as the plant files, see :mod:`plants.params`). The dataclass adds
 the derived timings (backoff period, ACK wait, airtimes) so that every number used by the MAC is
 computed from the constants of the file, never typed in code.
 

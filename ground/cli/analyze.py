@@ -291,8 +291,8 @@ def _loop_report(loop: Any, gain: Any, tau: float) -> dict[str, Any]:
 
 
 def _generic_plant(name: str, K: str, tau: float, as_json: bool) -> None:
-    from emulator.plants.registry import get_plant
     from ground.controller.delay_loop import DelayedStateFeedback
+    from plants.registry import get_plant
 
     try:
         plant = get_plant(name)

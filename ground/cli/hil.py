@@ -21,6 +21,8 @@ _LINK_DEFAULT_S = 5.0
 EMULATED_PORT = "emulated"
 _DBC = typer.Option(None, "--write-dbc", help="Also write the bench-link DBC to this file (CAN).")
 _OUT = typer.Option(None, "--out", help="Output folder of a closed-loop scenario.")
+#: Scenarios `wnc hil run` can close over a real board: plant of each.
+CLOSED_LOOP_SCENARIOS = {"quadrotor-climb": "quadrotor", "crane-steps": "crane"}
 
 
 def _fmt(v: Any) -> str:
@@ -91,7 +93,6 @@ def run(
     from rich.console import Console
 
     from hil.realtime import HilLinkError
-    from hil.run import CLOSED_LOOP_SCENARIOS
 
     err = Console(stderr=True)
 
@@ -149,7 +150,7 @@ def _run(
 ) -> dict[str, Any]:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from hil.node_config import bench_database, load_node_config
+    from ground.protocol.node_config import bench_database, load_node_config
     from hil.run import closed_loop, link_check
     from hil.serial_link import FIRST_DATA_TIMEOUT_S
 
@@ -223,7 +224,16 @@ def _run(
                     return link_check(node, cfg, T or _LINK_DEFAULT_S, progress)
                 finally:
                     node.close()
-            return closed_loop(connect, cfg, scenario, T, out, seed, progress)
+            if CLOSED_LOOP_SCENARIOS[scenario] != cfg.plant:
+                raise ValueError(
+                    f"scenario {scenario} needs a {CLOSED_LOOP_SCENARIOS[scenario]} image, the "
+                    f"node description is for {cfg.plant}"
+                )
+            from emulator.cosim.controllers import scenario_data
+            from emulator.cosim.scenarios import SCENARIOS
+
+            warmup_s = float(scenario_data()["warmup"])
+            return closed_loop(connect, cfg, SCENARIOS[scenario], warmup_s, T, out, seed, progress)
         finally:
             for b in emulated:
                 b.close()

@@ -32,7 +32,7 @@ def _fail(message: str, code: int = 2) -> typer.Exit:
 
 
 def _load(name: str) -> Any:
-    from emulator.plants.registry import get_plant
+    from plants.registry import get_plant
 
     try:
         return get_plant(name)
@@ -102,7 +102,7 @@ def list_plants(
     json_out: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
 ) -> None:
     """List the registered plants: sizes of x, u, ξ, y, ψ, description and thesis chapter."""
-    from emulator.plants.registry import PLANTS, get_plant
+    from plants.registry import PLANTS, get_plant
 
     rows = []
     for name, (_target, description) in sorted(PLANTS.items()):
@@ -262,7 +262,7 @@ def accuracy(
     except ValueError:
         typer.echo(f"error: --levels needs comma-separated numbers, got {levels!r}", err=True)
         raise typer.Exit(code=2) from None
-    from emulator.plants.crane.accuracy import accuracy_experiment
+    from plants.crane.accuracy import accuracy_experiment
 
     result = accuracy_experiment(levels=level_values, relative=not absolute, tau_max_s=tau_max_s)
     if json_out:

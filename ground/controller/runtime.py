@@ -425,9 +425,9 @@ def plant_step_check(
     """
     import control
 
-    from emulator.plants.registry import get_plant
-    from emulator.plants.simulator import simulate
     from ground.controller.controller_file import ControllerFile
+    from plants.registry import get_plant
+    from plants.simulator import simulate
 
     if not isinstance(cf, ControllerFile):
         raise TypeError("expected a ControllerFile")

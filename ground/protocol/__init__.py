@@ -10,7 +10,9 @@ instant):
 * :mod:`ground.protocol.mavlink_dialect` — the pymavlink dialect generated from the same
   ``wnc.xml`` (independent Python codec);
 * :mod:`ground.protocol.reference` — numpy reference of the §3.2.9 reconstruction schemes;
-* :mod:`ground.protocol.fig33` — thesis Fig. 3.3 (reconstruction error versus T).
+* :mod:`ground.protocol.fig33` — thesis Fig. 3.3 (reconstruction error versus T);
+* :mod:`ground.protocol.node_config` — the node description ``firmware/config/<plant>.toml``
+  (T_s, r_p, signals, scaling, safe values), read by the firmware build too.
 """
 
 __all__: list[str] = []

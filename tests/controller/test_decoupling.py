@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from emulator.plants.registry import get_plant
 from ground.controller.decoupling import (
     DelayedPlant,
     closed_loop_response,
@@ -20,6 +19,7 @@ from ground.controller.decoupling import (
     transmission_zeros,
     zero_dynamics_eigenvalues,
 )
+from plants.registry import get_plant
 
 W = np.logspace(-3, 2, 120)
 REL = 1e-8  # brief: off-diagonal |H_ij| < 1e-8 · max|H_ii|

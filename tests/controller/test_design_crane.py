@@ -41,8 +41,8 @@ def test_alpha_from_zeros_rejects_zero_at_origin() -> None:
 
 
 def test_stability_windows_are_bounded_by_crossings(crane) -> None:
-    from emulator.plants.registry import get_plant
     from ground.controller.delay_margin import spectral_abscissa
+    from plants.registry import get_plant
 
     cf, s = crane
     assert s["spectral_abscissa_at_0"] > 0  # printed K: unstable without delay (measured)

@@ -30,9 +30,9 @@ def test_printed_K_reference_values(printed) -> None:
 
 
 def test_do_sparsity_diagonalizes_for_random_gains() -> None:
-    from emulator.plants.registry import get_plant
     from ground.controller.controller_file import load_design_data
     from ground.controller.delay_loop import DelayedStateFeedback
+    from plants.registry import get_plant
 
     rb = get_plant("robot")
     lm = rb.linearize(rb.trim())

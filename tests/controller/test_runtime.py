@@ -94,13 +94,13 @@ def test_crane_step_response_channel_2(tmp_path) -> None:
 
 
 def test_quadrotor_entrywise_realization_closed_loop() -> None:
-    from emulator.plants.registry import get_plant
     from ground.controller.decoupling import (
         DelayedPlant,
         lag_shape,
         precompensator_delay_rational,
     )
     from ground.controller.runtime import realize_delay_rational
+    from plants.registry import get_plant
 
     qp = get_plant("quadrotor")
     lm = qp.linearize(qp.trim(vx_m_s=1.0, vz_m_s=0.0))
@@ -183,10 +183,10 @@ def test_realize_delay_rational_matches_evaluation() -> None:
 
 
 def test_robot_on_the_plant_library_simulator(robot_file) -> None:
-    """Second, independent loop: the plant library's RK4 delay simulator (emulator.plants,
+    """Second, independent loop: the plant library's RK4 delay simulator (plants,
     sampled controller with zero-order hold) driving the robot plant model itself."""
-    from emulator.plants.registry import get_plant
-    from emulator.plants.simulator import simulate
+    from plants.registry import get_plant
+    from plants.simulator import simulate
 
     robot = get_plant("robot")
     op = robot.trim()

@@ -17,12 +17,12 @@ import numpy as np
 import pytest
 
 from emulator.cosim.engine import GROUND_NODE, PLANT_NODE, Cosim
-from emulator.cosim.ground_node import GroundNode, link_configs
 from emulator.node.emulated import EmulatedNode
-from emulator.node.interface import NodeOutput
 from emulator.radio import RadioNetwork, load_radio_params
+from ground.node.ground_node import GroundNode, link_configs
+from ground.node.interface import NodeOutput
 from ground.protocol.core import Mode, Receiver, Reconstructor, Transmitter
-from hil.node_config import load_node_config
+from ground.protocol.node_config import load_node_config
 
 CFG = load_node_config("quadrotor")
 NET_DELAY_S = 0.0012  # arrival after the send instant (any value below T_s / r_p)

@@ -10,9 +10,9 @@ import pytest
 from emulator.cosim.bounds import dqi_bound, max_abs_derivative
 from emulator.cosim.controllers import quadrotor_loop, scenario_data
 from emulator.cosim.delays import cycle_sample_times, link_report
-from emulator.cosim.ground_node import GroundNode
+from ground.node.ground_node import GroundNode
 from ground.protocol.core import LinkConfig, Transmitter
-from hil.node_config import load_node_config
+from ground.protocol.node_config import load_node_config
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +90,7 @@ def test_ground_node_tick_unwrap():
 
 def test_engine_rejects_step_not_dividing_tick(quad):
     from emulator.cosim.engine import Cosim
-    from emulator.plants.registry import get_plant
+    from plants.registry import get_plant
 
     cfg, loop = quad
     with pytest.raises(ValueError, match="divide"):

@@ -10,8 +10,8 @@ can carry.
 from __future__ import annotations
 
 from ground.protocol.core import Decoder, FrameKind
+from ground.protocol.node_config import load_node_config
 from hil.board_node import BoardNode, firmware_elf
-from hil.node_config import load_node_config
 
 
 def test_sensor_vectors_are_paced_to_the_link_and_stay_fresh() -> None:

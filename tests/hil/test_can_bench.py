@@ -1,9 +1,10 @@
 """The bench link over CAN (hil/can_link.py) on python-can's ``virtual`` bus.
 
-- the DBC text (``bench_database(cfg).as_dbc_string()``, also what ``python -m hil.node_config
-  dbc`` writes and ``CanBench(dbc_out=...)`` writes) loaded back by cantools describes the same
-  frames, and its encoding of the sensor frames equals the bridge's, the UART codec's payloads and
-  an independent ``struct`` packing (little-endian float32 pairs, wnc_bench.h);
+- the DBC text (``bench_database(cfg).as_dbc_string()``, also what
+  ``python -m ground.protocol.node_config dbc`` writes and ``CanBench(dbc_out=...)`` writes)
+  loaded back by cantools describes the same frames, and its encoding of the sensor frames
+  equals the bridge's, the UART codec's payloads and an independent ``struct`` packing
+  (little-endian float32 pairs, wnc_bench.h);
 - a board played by a small loop on the bus (ACTUATORS_k then STATUS each tick, encoded with the
   DBC loaded from text) round-trips through :class:`CanBoardNode`;
 - the firmware app's own code (byte-level board on a pty for the radio, bench on the virtual
@@ -24,9 +25,7 @@ import numpy as np
 import pytest
 
 from emulator.node.ideal_loop import actuator_arrays, run_loop
-from hil.bench_link import BenchCodec, StreamSplitter
-from hil.can_link import CanBench, CanBoardNode
-from hil.node_config import (
+from ground.protocol.node_config import (
     BENCH_ACTUATOR_BASE_ID,
     BENCH_SENSOR_BASE_ID,
     BENCH_STATUS_ID,
@@ -35,6 +34,8 @@ from hil.node_config import (
     load_node_config,
     main,
 )
+from hil.bench_link import BenchCodec, StreamSplitter
+from hil.can_link import CanBench, CanBoardNode
 from hil.pty_board import PtyBoard
 from hil.realtime import HilLinkError, realtime_section, repeat_until_realtime
 from hil.run import frames_whole, vector_whole

@@ -55,7 +55,7 @@ def test_flash_through_optiboot_then_the_image_runs(tmp_path: Path) -> None:
 
 def test_flash_the_wnc_firmware_then_it_transmits_its_frames(tmp_path: Path) -> None:
     from ground.protocol.core import FrameKind, decode_frames
-    from hil.node_config import load_node_config
+    from ground.protocol.node_config import load_node_config
 
     out_file = tmp_path / "uart0.bin"
     proc, link = _start_board(tmp_path, app_seconds=0.5, app_out=out_file)

@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 from emulator.cosim.controllers import link_delays_s
 from ground.cli.main import app
-from hil.node_config import bench_database, load_node_config
+from ground.protocol.node_config import bench_database, load_node_config
 from hil.realtime import repeat_until_realtime
 
 runner = CliRunner()

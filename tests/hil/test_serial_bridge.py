@@ -33,9 +33,9 @@ import numpy as np
 import pytest
 
 from emulator.node.ideal_loop import actuator_arrays, run_loop
-from emulator.node.interface import NodeOutput
+from ground.node.interface import NodeOutput
 from ground.protocol.core import lib as core_lib
-from hil.node_config import load_node_config
+from ground.protocol.node_config import load_node_config
 from hil.pty_board import PtyBoard
 from hil.realtime import HilLinkError, realtime_section, repeat_until_realtime
 from hil.run import frames_whole, vector_whole

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import pytest
 
+from ground.protocol.node_config import load_node_config
 from hil.bench_run import bench_command
-from hil.node_config import load_node_config
 from hil.profile import IRQ_RESPONSE_ROW, measure_profile
 from hil.tick_cost import measure
 

@@ -18,8 +18,8 @@ import pytest
 
 from emulator.node.emulated import EmulatedNode
 from emulator.node.ideal_loop import actuator_arrays, run_loop
+from ground.protocol.node_config import load_node_config
 from hil.board_node import BoardNode, firmware_elf
-from hil.node_config import load_node_config
 
 CFG = load_node_config("quadrotor")
 C_DOWN_S = CFG.downlink_cycle_s()  # (n_c + 1) T_s

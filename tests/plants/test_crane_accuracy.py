@@ -13,8 +13,8 @@ import pytest
 from scipy import signal
 from typer.testing import CliRunner
 
-from emulator.plants.crane.accuracy import accuracy_experiment, norm_ratio_percent, scenario_grid
-from emulator.plants.crane.pulse import PulseSpec, smooth_pulse, smooth_step
+from plants.crane.accuracy import accuracy_experiment, norm_ratio_percent, scenario_grid
+from plants.crane.pulse import PulseSpec, smooth_pulse, smooth_step
 
 SPEC = PulseSpec(tau1_s=1.0, tau2_s=4.0, T1_s=0.2, T2_s=0.3, T3_s=0.4)
 

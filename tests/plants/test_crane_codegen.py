@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from emulator.plants.crane import derive
+from plants.crane import derive
 
 GENERATED = Path(derive.__file__).with_name("_generated.py")
 
@@ -49,7 +49,7 @@ def test_payload_vertical_rate_is_y1(model: derive.CraneSymbolic) -> None:
 
 
 def test_generated_functions_agree_with_lambdified_expressions(model) -> None:
-    from emulator.plants.crane import _generated as gen
+    from plants.crane import _generated as gen
 
     rng = np.random.default_rng(9)
     pvals = _numeric_params(rng, model)

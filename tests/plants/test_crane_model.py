@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from emulator.plants.base import Plant, finite_difference_jacobians
-from emulator.plants.crane import Crane
-from emulator.plants.crane import _generated as gen
-from emulator.plants.registry import get_plant
+from plants.base import Plant, finite_difference_jacobians
+from plants.crane import Crane
+from plants.crane import _generated as gen
+from plants.registry import get_plant
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +57,7 @@ def test_batch_equals_loop(crane: Crane) -> None:
 
 @pytest.mark.parametrize("k", range(4))
 def test_analytic_jacobians_match_finite_differences(crane: Crane, k: int) -> None:
-    # Reference: central differences (emulator.plants.base) Richardson-extrapolated from steps
+    # Reference: central differences (plants.base) Richardson-extrapolated from steps
     # 1e-2 and 5e-3 (relative), error O(h⁴).  Plain central differences at h = 1e-6 reach only
     # ~1e-3 relative on the smallest entries (|a| ~ 1e-5, next to |ẋ| ~ 1e2: round-off), so the
     # extrapolation is what makes the 1e-6 relative check meaningful.  atol 1e-9 is the
@@ -163,6 +163,6 @@ def test_docstring_examples_run(module: str) -> None:
     import doctest
     import importlib
 
-    mod = importlib.import_module(f"emulator.plants.crane.{module}")
+    mod = importlib.import_module(f"plants.crane.{module}")
     result = doctest.testmod(mod)
     assert result.attempted > 0 and result.failed == 0

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from emulator.plants.crane import Crane
-from emulator.plants.crane import _generated as gen
-from emulator.plants.crane.gains import pid_gains, subsystem_polynomials
-from emulator.plants.params import load_params
+from plants.crane import Crane
+from plants.crane import _generated as gen
+from plants.crane.gains import pid_gains, subsystem_polynomials
+from plants.params import load_params
 
 PARAMS = load_params("crane")
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from emulator.plants import disturbances as dist
-from emulator.plants.params import load_params
+from plants import disturbances as dist
+from plants.params import load_params
 
 QUAD = load_params("quadrotor")
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from emulator.plants.registry import get_plant
 from ground.cli.main import app
 from ground.cli.plant import _options
+from plants.registry import get_plant
 
 runner = CliRunner()
 

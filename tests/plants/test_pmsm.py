@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from emulator.plants.base import Plant, finite_difference_jacobians
-from emulator.plants.pmsm import PMSM
-from emulator.plants.registry import get_plant
+from plants.base import Plant, finite_difference_jacobians
+from plants.pmsm import PMSM
+from plants.registry import get_plant
 
 PRINTED = PMSM()  # ψ_r = 0.9 N m/A as printed in §2.4
 SUSPECTED = PMSM(PRINTED.params.replace(psi_r=0.031))  # READING.md: value suspected, unconfirmed

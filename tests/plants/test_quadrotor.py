@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from emulator.plants.base import Plant, finite_difference_jacobians
-from emulator.plants.quadrotor import Quadrotor
-from emulator.plants.registry import get_plant
+from plants.base import Plant, finite_difference_jacobians
+from plants.quadrotor import Quadrotor
+from plants.registry import get_plant
 
 PLANT = Quadrotor()
 

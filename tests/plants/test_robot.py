@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from emulator.plants.base import Plant, finite_difference_jacobians
-from emulator.plants.registry import get_plant
-from emulator.plants.robot import PlanarRobot
+from plants.base import Plant, finite_difference_jacobians
+from plants.registry import get_plant
+from plants.robot import PlanarRobot
 
 PLANT = PlanarRobot()
 # Unequal dampings/masses, so that c_1, c_2, c_3 (and m_2, m_3) cannot be confused.

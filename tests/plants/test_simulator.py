@@ -13,10 +13,10 @@ import control
 import numpy as np
 import pytest
 
-from emulator.plants.sim_buffers import RingBuffer
-from emulator.plants.sim_linear import LinearPlant
-from emulator.plants.sim_step import rk4_stability_limit, step_for_eigenvalues, suggest_step
-from emulator.plants.simulator import DiscreteStateSpaceController, simulate
+from plants.sim_buffers import RingBuffer
+from plants.sim_linear import LinearPlant
+from plants.sim_step import rk4_stability_limit, step_for_eigenvalues, suggest_step
+from plants.simulator import DiscreteStateSpaceController, simulate
 
 # Lightly damped 2nd-order plant (ω_n = 3 rad/s, ζ = 0.1) with a disturbance input and one
 # measured output; plus an integrator state so that the state matrix is singular.
@@ -241,10 +241,10 @@ def test_every_public_parameter_is_documented(fn) -> None:
 @pytest.mark.parametrize(
     "module_name",
     [
-        "emulator.plants.simulator",
-        "emulator.plants.sim_step",
-        "emulator.plants.sim_buffers",
-        "emulator.plants.sim_linear",
+        "plants.simulator",
+        "plants.sim_step",
+        "plants.sim_buffers",
+        "plants.sim_linear",
     ],
 )
 def test_docstring_examples_run(module_name: str) -> None:
@@ -271,7 +271,7 @@ def test_record_every_subsamples_and_keeps_final_time(mode: str) -> None:
 
 
 def test_linear_plant_implements_protocol_and_its_jacobians() -> None:
-    from emulator.plants.base import Plant, finite_difference_jacobians
+    from plants.base import Plant, finite_difference_jacobians
 
     assert isinstance(PLANT, Plant)
     op = PLANT.trim()

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from numpy.polynomial import Polynomial
 
-from emulator.plants.sim_linear import LinearPlant
-from emulator.plants.simulator import simulate
+from plants.sim_linear import LinearPlant
+from plants.simulator import simulate
 
 HORIZON_S = 8.0
 # Steps 1/8 … 1/64 (all divide the delays 0.5 and 1). Below 1/64 the error (1e-10) reaches the

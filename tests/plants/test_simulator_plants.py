@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from emulator.plants.registry import PLANTS, get_plant
-from emulator.plants.sim_step import suggest_step
-from emulator.plants.simulator import simulate
+from plants.registry import PLANTS, get_plant
+from plants.sim_step import suggest_step
+from plants.simulator import simulate
 
 N_STEPS = 40  # a short run at the suggested step: the test checks wiring and accuracy, not speed
 BATCH = 3
@@ -80,7 +80,7 @@ def test_delays_shift_the_response_by_whole_steps_exactly(m: int) -> None:
     # Time invariance of the delay line: from rest with zero histories, delaying the input by m
     # steps shifts the state by m steps, and delaying the measurement shifts ψ_d; bit for bit,
     # since the arithmetic after the shift is the same.
-    from emulator.plants.sim_linear import LinearPlant
+    from plants.sim_linear import LinearPlant
 
     plant = LinearPlant([[0.0, 1.0], [-4.0, -0.4]], [[0.0], [1.0]], C=[[1.0, 0.0]])
     dt = 0.01

@@ -112,7 +112,6 @@ def design(
     -------
     (ControllerFile, dict)
     """
-    from emulator.plants.registry import get_plant
     from ground.controller.controller_file import from_design, load_design_data
     from ground.controller.decoupling import (
         DelayedPlant,
@@ -122,6 +121,7 @@ def design(
         zero_dynamics_eigenvalues,
     )
     from ground.controller.delay_margin import delay_margin, spectral_abscissa
+    from plants.registry import get_plant
 
     data = load_design_data("crane")
     d1, d2 = design_delays_s(data)

@@ -87,8 +87,8 @@ class PMSMDesign:
     """
 
     def __init__(self, psi_r: float | None = None) -> None:
-        from emulator.plants.params import load_params
-        from emulator.plants.pmsm import PMSM
+        from plants.params import load_params
+        from plants.pmsm import PMSM
 
         params = load_params("pmsm")
         if psi_r is not None:

@@ -161,7 +161,7 @@ def linear_model(vx_m_s: float, vz_m_s: float) -> DelayedStateFeedback:
     vx_m_s, vz_m_s : float
         Trim horizontal and vertical velocities (m/s).
     """
-    from emulator.plants.registry import get_plant
+    from plants.registry import get_plant
 
     plant = get_plant("quadrotor")
     op = plant.trim(vx_m_s=vx_m_s, vz_m_s=vz_m_s)

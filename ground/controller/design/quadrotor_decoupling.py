@@ -60,7 +60,6 @@ def design(
     -------
     (ControllerFile, dict)
     """
-    from emulator.plants.registry import get_plant
     from ground.controller.controller_file import ControllerFile, load_design_data
     from ground.controller.decoupling import (
         DelayedPlant,
@@ -71,6 +70,7 @@ def design(
     )
     from ground.controller.design.quadrotor import QuadrotorDesign, SearchSettings
     from ground.controller.runtime import realize_delay_rational
+    from plants.registry import get_plant
 
     data = load_design_data("quadrotor")
     qp = get_plant("quadrotor")

@@ -96,7 +96,6 @@ def design(
     -------
     (ControllerFile, dict)
     """
-    from emulator.plants.registry import get_plant
     from ground.controller.controller_file import from_design, load_design_data
     from ground.controller.decoupling import (
         DelayedPlant,
@@ -107,6 +106,7 @@ def design(
     )
     from ground.controller.delay_loop import DelayedStateFeedback
     from ground.controller.metaheuristic import contracting_random_search
+    from plants.registry import get_plant
 
     data = load_design_data("robot")
     robot = get_plant("robot")

@@ -33,7 +33,7 @@ def pid_gains(params: Mapping[str, float]) -> dict[str, float]:
 
     Examples
     --------
-    >>> from emulator.plants.params import load_params
+    >>> from plants.params import load_params
     >>> round(pid_gains(load_params("crane"))["fP1"], 2)
     431.01
     """
@@ -78,7 +78,7 @@ def subsystem_polynomials(
 
     Examples
     --------
-    >>> from emulator.plants.params import load_params
+    >>> from plants.params import load_params
     >>> p = load_params("crane")
     >>> [len(c) for c in subsystem_polynomials(p, pid_gains(p))]  # degrees 3, 4, 4
     [4, 5, 5]

@@ -23,10 +23,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from emulator.plants.base import LinearModel, OperatingPoint
-from emulator.plants.crane import _generated as gen
-from emulator.plants.crane.gains import pid_gains
-from emulator.plants.params import ParameterSet, load_params
+from plants.base import LinearModel, OperatingPoint
+from plants.crane import _generated as gen
+from plants.crane.gains import pid_gains
+from plants.params import ParameterSet, load_params
 
 __all__ = ["Crane"]
 
@@ -50,13 +50,13 @@ def _batch(a: Array, n: int) -> tuple[Array, bool]:
 
 
 class Crane:
-    """Tower crane plant, thesis eq. 3.1, implementing :class:`~emulator.plants.base.Plant`.
+    """Tower crane plant, thesis eq. 3.1, implementing :class:`~plants.base.Plant`.
 
     Parameters
     ----------
     params : ParameterSet, optional
         Defaults to ``data/crane.toml``.  The PID gains are computed from it by
-        :func:`~emulator.plants.crane.gains.pid_gains`.
+        :func:`~plants.crane.gains.pid_gains`.
 
     Examples
     --------

@@ -11,7 +11,7 @@ delayed states, and its linear approximant (2.4) ``(A_1, A_3, B_2, D_1)``.
 
 Examples
 --------
->>> from emulator.plants.pmsm import PMSM
+>>> from plants.pmsm import PMSM
 >>> op = PMSM().trim()
 >>> round(float(op.x[2]), 3)  # ω̄ = n_p ψ_r ī_q / β with ψ_r = 0.9 as printed
 555.556
@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.plants.base import LinearModel, OperatingPoint
-from emulator.plants.params import ParameterSet, load_params
+from plants.base import LinearModel, OperatingPoint
+from plants.params import ParameterSet, load_params
 
 __all__ = ["PMSM"]
 
@@ -36,7 +36,7 @@ class PMSM:
     Parameters
     ----------
     params : ParameterSet, optional
-        Parameters; defaults to ``emulator/plants/data/pmsm.toml`` (§2.4, ψ_r = 0.9 as printed).
+        Parameters; defaults to ``plants/data/pmsm.toml`` (§2.4, ψ_r = 0.9 as printed).
         For the ψ_r study: ``PMSM(load_params("pmsm").replace(psi_r=0.031))``.
 
     Attributes

@@ -18,7 +18,7 @@ output ``ψ = x`` (eq. 4.2c; the delay τ_2 is applied by the simulator).
 
 Examples
 --------
->>> from emulator.plants.robot import PlanarRobot
+>>> from plants.robot import PlanarRobot
 >>> op = PlanarRobot().trim(x_m=0.2, z_m=0.25)
 >>> op.x[:3].tolist()
 [0.125, 0.2, 0.125]
@@ -29,8 +29,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.plants.base import LinearModel, OperatingPoint
-from emulator.plants.params import ParameterSet, load_params
+from plants.base import LinearModel, OperatingPoint
+from plants.params import ParameterSet, load_params
 
 __all__ = ["PlanarRobot"]
 
@@ -46,7 +46,7 @@ class PlanarRobot:
     Parameters
     ----------
     params : ParameterSet, optional
-        Parameters; defaults to ``emulator/plants/data/robot.toml`` (§4.4).
+        Parameters; defaults to ``plants/data/robot.toml`` (§4.4).
 
     Attributes
     ----------

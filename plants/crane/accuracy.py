@@ -32,9 +32,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp, trapezoid
 
-from emulator.plants.base import OperatingPoint
-from emulator.plants.crane.model import Crane
-from emulator.plants.crane.pulse import PulseSpec, smooth_pulse
+from plants.base import OperatingPoint
+from plants.crane.model import Crane
+from plants.crane.pulse import PulseSpec, smooth_pulse
 
 __all__ = ["AccuracyResult", "accuracy_experiment", "norm_ratio_percent", "scenario_grid"]
 

@@ -116,7 +116,7 @@ class Plant(Protocol):
 
     @property
     def params(self) -> Mapping[str, float]:
-        """The plant's parameters (a :class:`~emulator.plants.params.ParameterSet`)."""
+        """The plant's parameters (a :class:`~plants.params.ParameterSet`)."""
         ...
 
     def f(self, x: Array, u: Array, xi: Array) -> Array:

@@ -1,5 +1,5 @@
 """Tower crane with three approximate PIDs (thesis ch. 3): model, derivation, accuracy test."""
 
-from emulator.plants.crane.model import Crane
+from plants.crane.model import Crane
 
 __all__ = ["Crane"]

@@ -29,7 +29,7 @@ into the simulator's ``xi_fn``. All randomness comes from one ``numpy.random.Gen
 Examples
 --------
 >>> import numpy as np
->>> from emulator.plants.disturbances import random_bounded_levels
+>>> from plants.disturbances import random_bounded_levels
 >>> sig = random_bounded_levels(0, bound=0.1, hold_s=0.1, duration_s=1.0, dt_s=0.01, batch=4)
 >>> sig.values.shape, bool(np.abs(sig.values).max() <= 0.1)
 ((4, 101, 1), True)

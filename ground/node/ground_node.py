@@ -1,6 +1,6 @@
 """The ground node: C receiver + reconstruction of ψ, the controller runtime, C transmitter of u.
 
-It has the interface of the plant-side node (:class:`emulator.node.interface.PlantSideNode`:
+It has the interface of the plant-side node (:class:`ground.node.interface.PlantSideNode`:
 ``radio_in`` at the current instant, ``advance(t_s)`` returning what it sent), so the timeline
 treats both ends alike. Its periodic task runs every ``T_sub = T_s / r_p`` of its own clock,
 first one ``T_sub`` after power-up (as the plant-side board). At each tick ``now``:
@@ -31,9 +31,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.node.interface import NodeOutput
+from ground.node.interface import NodeOutput
 from ground.protocol.core import MAX_FRAME_LEN, LinkConfig, Mode, WncError, ffi, lib
-from hil.node_config import NodeConfig
+from ground.protocol.node_config import NodeConfig
 
 __all__ = ["GroundLog", "GroundNode", "link_configs"]
 

@@ -9,7 +9,7 @@ special case ``v_z = 0`` of the trims of §6.2.
 
 Examples
 --------
->>> from emulator.plants.quadrotor import Quadrotor
+>>> from plants.quadrotor import Quadrotor
 >>> op = Quadrotor().trim(vx_m_s=2.5, vz_m_s=1.5)
 >>> round(float(op.u[0]), 4)
 6.0931
@@ -22,8 +22,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.plants.base import LinearModel, OperatingPoint
-from emulator.plants.params import ParameterSet, load_params
+from plants.base import LinearModel, OperatingPoint
+from plants.params import ParameterSet, load_params
 
 __all__ = ["Quadrotor"]
 
@@ -38,7 +38,7 @@ class Quadrotor:
     Parameters
     ----------
     params : ParameterSet, optional
-        Parameters; defaults to ``emulator/plants/data/quadrotor.toml`` (§6.4.2).
+        Parameters; defaults to ``plants/data/quadrotor.toml`` (§6.4.2).
 
     Attributes
     ----------

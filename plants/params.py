@@ -1,6 +1,6 @@
 """Load a plant's parameter file.
 
-Every physical parameter of a plant lives once, in ``emulator/plants/data/<plant>.toml``, with the
+Every physical parameter of a plant lives once, in ``plants/data/<plant>.toml``, with the
 thesis section or equation it comes from. The file format is one table per parameter::
 
     [m1]

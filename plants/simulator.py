@@ -8,7 +8,7 @@ The loop simulated is (thesis ch. 4–6, one delay per direction, eq. 6.4 form):
     u_a(t) = u(t − τ1)                 what the plant receives    (command delay τ1)
     x'(t) = f(x(t), u_a(t), ξ(t))
 
-for any :class:`~emulator.plants.base.Plant` (no plant-specific code), a batch of scenarios at
+for any :class:`~plants.base.Plant` (no plant-specific code), a batch of scenarios at
 once (leading axis of ``x0``), with classical RK4 at a fixed step ``dt``. The run is
 deterministic: no randomness, and the same inputs give bit-identical arrays.
 
@@ -51,7 +51,7 @@ Initial histories (``t < 0``) are constant unless given: ``u = op.u`` (zeros wit
 Examples
 --------
 >>> import numpy as np
->>> from emulator.plants.simulator import simulate
+>>> from plants.simulator import simulate
 >>> class Integrator:  # x' = u, psi = x: with u = -psi(t - 1) this is x' = -x(t - 1)
 ...     name = "integrator"; state_names = input_names = measured_names = output_names = ("x",)
 ...     disturbance_names = ()
@@ -73,8 +73,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.plants.base import OperatingPoint, Plant
-from emulator.plants.sim_buffers import RingBuffer
+from plants.base import OperatingPoint, Plant
+from plants.sim_buffers import RingBuffer
 
 __all__ = ["DiscreteStateSpaceController", "SimResult", "StateSpaceBlock", "simulate"]
 
@@ -259,14 +259,14 @@ def simulate(
     Parameters
     ----------
     plant : Plant
-        Any plant of the :class:`~emulator.plants.base.Plant` protocol (only ``f``, ``measured``,
+        Any plant of the :class:`~plants.base.Plant` protocol (only ``f``, ``measured``,
         ``outputs`` and the name tuples are used).
     x0 : array_like, shape (n_x,) or (batch, n_x)
         Initial state(s); a 2-D ``x0`` simulates ``batch`` scenarios at once.
     t_final_s : float
         Horizon (s), a whole number of steps.
     dt_s : float
-        Step (s); see :func:`~emulator.plants.sim_step.suggest_step`.
+        Step (s); see :func:`~plants.sim_step.suggest_step`.
     tau1_s, tau2_s : float
         Command and measurement delays (s), whole multiples of ``dt_s``.
     op : OperatingPoint, optional

@@ -36,7 +36,7 @@ from math import ceil
 import numpy as np
 from numpy.typing import NDArray
 
-from emulator.plants.base import OperatingPoint, Plant
+from plants.base import OperatingPoint, Plant
 
 __all__ = [
     "StepSuggestion",
@@ -225,7 +225,7 @@ def suggest_step(
     Parameters
     ----------
     plant : Plant
-        Any plant implementing the :class:`~emulator.plants.base.Plant` protocol.
+        Any plant implementing the :class:`~plants.base.Plant` protocol.
     op : OperatingPoint
         Where to linearize.
     rtol, safety, divides_s, dt_max_s

@@ -1,7 +1,7 @@
 """A plant given by state-space matrices: simulate a linear approximant like any other plant.
 
 ``x' = A x + B u + Q ξ``, ``y = C x``, ``ψ = L x`` (the notation of
-:class:`~emulator.plants.base.LinearModel`). Built from a :class:`LinearModel` it simulates the
+:class:`~plants.base.LinearModel`). Built from a :class:`LinearModel` it simulates the
 deviation model ``δx`` around the model's operating point, so the linear and the nonlinear plant
 run through the same simulator (and the tests use it as the delay-free reference system).
 
@@ -20,7 +20,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.plants.base import LinearModel, OperatingPoint
+from plants.base import LinearModel, OperatingPoint
 
 __all__ = ["LinearPlant"]
 
@@ -28,7 +28,7 @@ Array = NDArray[np.float64]
 
 
 class LinearPlant:
-    """Linear time-invariant plant implementing the :class:`~emulator.plants.base.Plant` protocol.
+    """Linear time-invariant plant implementing the :class:`~plants.base.Plant` protocol.
 
     Parameters
     ----------

@@ -1,1 +1,0 @@
-"""The thesis plants (PMSM, tower crane, redundant robot, quadrotor) and the delay simulator."""
