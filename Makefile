@@ -83,7 +83,7 @@ firmware: setup $(FIRMWARE_TARGETS)
 bench: build $(BENCH_TARGETS)
 
 lint: setup
-	$(VENV)/bin/ruff check ground emulator hil plants tests bench
+	$(VENV)/bin/ruff check ground emulator hil plants scenarios tests bench
 
 clean:
 	rm -rf $(BUILD)

@@ -353,11 +353,9 @@ def link_check(
 def closed_loop(
     connect: Callable[[], Any],
     cfg: NodeConfig,
-    scenario: Callable[..., dict[str, Any]],
+    scenario: Callable[[Path, bool, Progress, Callable[..., Any]], Any],
     warmup_s: float,
-    duration_s: float | None = None,
     out_dir: Path | None = None,
-    seed: int = 1,
     progress: Progress = None,
 ) -> dict[str, Any]:
     """Run a closed-loop scenario in real time with a board as the plant-side node.
@@ -375,16 +373,13 @@ def closed_loop(
     cfg : NodeConfig
         Node description of the board's image (its plant must be the scenario's).
     scenario : callable
-        The scenario, ``scenario(out_dir, seed=, duration_s=, write=, progress=,
-        node_factory=)`` returning ``metrics``, ``table`` and ``out_dir``.
+        The scenario with its seed and horizon set, ``scenario(out_dir, write, progress,
+        node_factory)`` returning a :class:`scenarios.ScenarioResult` (``metrics``, ``table``,
+        ``out_dir``).
     warmup_s : float
         The scenario's warm-up before the release, in s (the safe-state count starts there).
-    duration_s : float, optional
-        Horizon after release (default: the scenario's).
     out_dir : pathlib.Path, optional
         Write the scenario's folder there (figures, trace, metrics); None: write nothing.
-    seed : int
-        Seed of the radio networks and disturbances.
     progress : callable, optional
         Called with the simulated time since release about every 1 % of the run.
 
@@ -419,26 +414,21 @@ def closed_loop(
             return paced[-1]
 
         result = scenario(
-            out_dir if out_dir is not None else Path("."),
-            seed=seed,
-            duration_s=duration_s,
-            write=out_dir is not None,
-            progress=progress,
-            node_factory=factory,
+            out_dir if out_dir is not None else Path("."), out_dir is not None, progress, factory
         )
     stats = dict(getattr(nodes[0], "stats", {})) if nodes else {}
     metrics = {
-        **result["metrics"],
+        **result.metrics,
         "mode": "board in the loop, real time",
         "node_stats": stats,
         "safe_state_advances_after_release": paced[0].safe_reports if paced else None,
     }
     fitted = {
         link: [v for v in rep.get("fitted_delay_s", {}).values() if v is not None]
-        for link, rep in result["metrics"].get("delays", {}).items()
+        for link, rep in result.metrics.get("delays", {}).items()
     }
     table = [
-        *result["table"],
+        *result.table,
         # The end-to-end rows come from the board's release counter (its STATUS frames); the
         # delays fitted on the signals are an independent check (emulator.cosim.delays).
         *[
@@ -463,4 +453,4 @@ def closed_loop(
             )
             + "\n"
         )
-    return {"metrics": metrics, "table": table, "out_dir": result["out_dir"] if out_dir else None}
+    return {"metrics": metrics, "table": table, "out_dir": result.out_dir if out_dir else None}

@@ -5,7 +5,7 @@
 
 .PHONY: demo-run bench-cosim
 demo-run: binding firmware-node
-	$(VPY) -m emulator.cosim.demo out/demo
+	$(VPY) -m scenarios.demo out/demo
 
 bench-cosim: binding firmware-node
 	$(VPY) bench/cosim/bench_cosim.py

@@ -16,7 +16,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Product packages (top-level folders of the Python product).
-PRODUCT = ("plants", "ground", "emulator", "hil")
+PRODUCT = ("plants", "ground", "emulator", "hil", "scenarios")
 
 #: Layer -> layers it may import (its own layer always). A module belongs to the longest layer
 #: name that prefixes its dotted name.
@@ -36,12 +36,16 @@ ALLOWED: dict[str, set[str]] = {
         "plants",
     },
     "hil": {"emulator.node", "ground.protocol", "ground.node", "plants"},
-    "ground.cli": {
-        "ground",
-        "emulator",
-        "hil",
+    "scenarios": {
+        "emulator.cosim",
+        "emulator.radio",
+        "emulator.node",
+        "ground.protocol",
+        "ground.controller",
+        "ground.node",
         "plants",
     },
+    "ground.cli": {"ground", "emulator", "hil", "plants", "scenarios"},
     # package markers: their __init__ imports nothing of the product
     "ground": set(),
     "emulator": set(),
@@ -206,3 +210,30 @@ def test_a_module_outside_the_table_is_reported(tmp_path: Path) -> None:
     root = _tree(tmp_path, {"emulator/newthing/x.py": "import numpy\n"})
     (msg,) = violations(root / "emulator" / "newthing" / "x.py", root)
     assert "no layer" in msg
+
+
+def _docs_table() -> list[tuple[str, ...]]:
+    text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    section = text.split("## Registered scenarios", 1)[1]
+    rows = [ln for ln in section.splitlines() if ln.startswith("| ") and "---" not in ln]
+    return [tuple(c.strip() for c in ln.strip("|").split("|")) for ln in rows[1:]]
+
+
+def test_the_docs_list_the_registered_scenarios() -> None:
+    from scenarios import SCENARIOS
+
+    yes = {True: "yes", False: "no"}
+    expected = [(s.name, s.plant, yes[s.board], yes[s.realtime]) for s in SCENARIOS.values()]
+    assert _docs_table() == expected
+
+
+def test_every_scenario_command_in_the_docs_is_registered() -> None:
+    import re
+
+    from scenarios import SCENARIOS
+
+    named = set()
+    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        named |= set(re.findall(r"wnc (?:hil )?sim ([a-z][a-z0-9-]+)", doc.read_text()))
+    assert named, "the docs name no scenario command"
+    assert named <= set(SCENARIOS), named - set(SCENARIOS)

@@ -13,7 +13,7 @@ from typing import Protocol
 
 import pytest
 
-PACKAGES = ("ground", "emulator", "hil")
+PACKAGES = ("ground", "emulator", "hil", "plants", "scenarios")
 # Generated or build-only modules: no hand-written API to document.
 SKIP = ("_generated", "_build", "_cdef", "_app_", "_wnc_core", "derive")
 

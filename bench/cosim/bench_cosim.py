@@ -38,12 +38,13 @@ DURATIONS_S = {"quadrotor-climb": 7.0, "crane-steps": 5.0}
 def _loop(name: str):
     import numpy as np
 
-    from emulator.cosim.controllers import crane_loop, quadrotor_loop, scenario_data
     from emulator.cosim.loop import run_loop
-    from emulator.cosim.scenarios import half_step_samples, quadrotor_command
     from ground.protocol.node_config import load_node_config
     from plants.disturbances import quadrotor_random_air
     from plants.registry import get_plant
+    from scenarios.common import half_step_samples
+    from scenarios.controllers import crane_loop, quadrotor_loop, scenario_data
+    from scenarios.quadrotor import quadrotor_command
 
     d = scenario_data()
     T = DURATIONS_S[name]

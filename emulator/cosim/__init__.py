@@ -9,10 +9,9 @@ Modules, one job each:
 * :mod:`~emulator.cosim.baseline` — the transmission scheme switched off (periodic sends, ZOH);
 * :mod:`~emulator.cosim.zoh_node` — plant side with the scheme but ZOH (§3.2.11 comparison);
 * :mod:`~emulator.cosim.affine` — the linear approximant in absolute coordinates;
-* :mod:`~emulator.cosim.controllers` — the scenarios' loops (K, G, delays);
 * :mod:`~emulator.cosim.loop` — assemble and run one loop, measure its delays;
 * :mod:`~emulator.cosim.delays`, :mod:`~emulator.cosim.bounds` — measured delays, error bounds;
-* :mod:`~emulator.cosim.scenarios` — the thesis's experiments (``wnc sim``);
-* :mod:`~emulator.cosim.plots`, :mod:`~emulator.cosim.output` — figures and files of a run;
-* :mod:`~emulator.cosim.demo` — ``make demo``.
+* :mod:`~emulator.cosim.plots`, :mod:`~emulator.cosim.output` — figures and files of a run.
+
+The thesis's experiments that run on it are the :mod:`scenarios` package (``wnc sim``).
 """

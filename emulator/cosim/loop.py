@@ -1,29 +1,57 @@
 """Assemble and run one co-simulated loop: plant, plant-side node, radios, ground node.
 
-:func:`run_loop` wires a :class:`~emulator.cosim.controllers.LoopDesign` to the emulated
-firmware (:class:`emulator.node.emulated.EmulatedNode`) or, with the scheme off, to the baseline
-nodes of :mod:`emulator.cosim.baseline`, runs the timeline and measures the delays.
+:func:`run_loop` wires a designed loop (:class:`GroundLoop`: the ground node's controller and
+operating point) to the emulated firmware (:class:`emulator.node.emulated.EmulatedNode`) or,
+with the scheme off, to the baseline nodes of :mod:`emulator.cosim.baseline`, runs the timeline
+and measures the delays. Every scenario, the PMSM's included, runs through it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from emulator.cosim.controllers import LoopDesign, runtime
 from emulator.cosim.delays import cycle_sample_times, fitted_delay_s, link_report
 from emulator.cosim.engine import GROUND_NODE, PLANT_NODE, Cosim, CosimResult
 from ground.node.ground_node import GroundNode
 from ground.protocol.node_config import NodeConfig
 from plants.base import Plant
 
-__all__ = ["LoopRun", "radio_networks", "run_counters", "run_loop", "scheme_delays"]
+__all__ = ["GroundLoop", "LoopRun", "radio_networks", "run_counters", "run_loop", "scheme_delays"]
 
 Array = NDArray[np.float64]
+
+
+class GroundLoop(Protocol):
+    """What :func:`run_loop` needs of a designed loop: the ground node's controller and the
+    operating point it works around (e.g. :class:`scenarios.controllers.LoopDesign`; the PMSM's
+    loop of ch. 2 works on absolute values, ``ψ̄ = 0``, ``ū = 0``)."""
+
+    @property
+    def psi_bar(self) -> Array:
+        """Measured signals at the operating point."""
+        ...
+
+    @property
+    def u_bar(self) -> Array:
+        """Commands at the operating point."""
+        ...
+
+    def controller(self, dt_s: float, delayless: bool = False) -> Any:
+        """A fresh controller ``step(psi_dev, omega) -> du``.
+
+        Parameters
+        ----------
+        dt_s : float
+            Its tick, in s (the node tick ``T_s/r_p``).
+        delayless : bool
+            The delayless variant (§3.2.11 comparison), where the loop has one.
+        """
+        ...
 
 
 @dataclass
@@ -99,7 +127,7 @@ def radio_networks(seed: int, distance_m: float, radio_params: Any | None) -> tu
 
 
 def run_loop(
-    loop: LoopDesign,
+    loop: GroundLoop,
     cfg: NodeConfig,
     plant: Plant,
     x0: ArrayLike,
@@ -123,7 +151,7 @@ def run_loop(
 
     Parameters
     ----------
-    loop : LoopDesign
+    loop : GroundLoop
         Controller and operating point.
     cfg : NodeConfig
         Node description (link timing, signal order, command ranges).
@@ -169,8 +197,8 @@ def run_loop(
     LoopRun
     """
     up, down = radio_networks(seed, distance_m, radio_params)
-    ctrl = runtime(loop, cfg.sub_s, delayless=delayless)
-    psi_bar, u_bar = loop.op.psi, loop.op.u
+    ctrl = loop.controller(cfg.sub_s, delayless=delayless)
+    psi_bar, u_bar = loop.psi_bar, loop.u_bar
     t0 = 0.0
     t_rel = float(warmup_s)
 

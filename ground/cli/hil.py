@@ -21,8 +21,6 @@ _LINK_DEFAULT_S = 5.0
 EMULATED_PORT = "emulated"
 _DBC = typer.Option(None, "--write-dbc", help="Also write the bench-link DBC to this file (CAN).")
 _OUT = typer.Option(None, "--out", help="Output folder of a closed-loop scenario.")
-#: Scenarios `wnc hil run` can close over a real board: plant of each.
-CLOSED_LOOP_SCENARIOS = {"quadrotor-climb": "quadrotor", "crane-steps": "crane"}
 
 
 def _fmt(v: Any) -> str:
@@ -100,8 +98,9 @@ def run(
         err.print(f"[red]error:[/] {msg}", highlight=False)
         raise typer.Exit(code=code)
 
-    if scenario != "link" and scenario not in CLOSED_LOOP_SCENARIOS:
-        fail(f"unknown scenario {scenario!r}; known: link, {', '.join(CLOSED_LOOP_SCENARIOS)}")
+    realtime = _scenarios("realtime")
+    if scenario != "link" and scenario not in realtime:
+        fail(f"unknown scenario {scenario!r}; known: link, {', '.join(realtime)}")
     if can_interface not in ("socketcan", "virtual"):
         fail(f"unknown CAN interface {can_interface!r}; use socketcan or virtual")
     try:
@@ -224,16 +223,22 @@ def _run(
                     return link_check(node, cfg, T or _LINK_DEFAULT_S, progress)
                 finally:
                     node.close()
-            if CLOSED_LOOP_SCENARIOS[scenario] != cfg.plant:
+            from scenarios import ScenarioOptions, get_scenario
+            from scenarios.controllers import scenario_data
+
+            entry = get_scenario(scenario)
+            if entry.plant != cfg.plant:
                 raise ValueError(
-                    f"scenario {scenario} needs a {CLOSED_LOOP_SCENARIOS[scenario]} image, the "
-                    f"node description is for {cfg.plant}"
+                    f"scenario {scenario} needs a {entry.plant} image, the node description is "
+                    f"for {cfg.plant}"
                 )
-            from emulator.cosim.controllers import scenario_data
-            from emulator.cosim.scenarios import SCENARIOS
+
+            def run_it(out_dir: Path, write: bool, prog: Any, factory: Any) -> Any:
+                opts = ScenarioOptions(seed, T, write=write, progress=prog, node_factory=factory)
+                return entry(out_dir, opts)
 
             warmup_s = float(scenario_data()["warmup"])
-            return closed_loop(connect, cfg, SCENARIOS[scenario], warmup_s, T, out, seed, progress)
+            return closed_loop(connect, cfg, run_it, warmup_s, out, progress)
         finally:
             for b in emulated:
                 b.close()
@@ -276,8 +281,16 @@ def _report(result: dict[str, Any], scenario: str, as_json: bool) -> None:
 
 # --- sim ---
 
-# Scenarios whose plant-side node can be a board (they take ``node_factory``).
-_BOARD_SCENARIOS = ("quadrotor-climb", "crane-steps", "pmsm-speed")
+
+def _scenarios(kind: str) -> tuple[str, ...]:
+    """Registered scenarios whose plant-side node can be a simulated board (``"board"``) or a
+    real board in real time (``"realtime"``)."""
+    from scenarios import SCENARIOS
+
+    return tuple(name for name, sc in SCENARIOS.items() if getattr(sc, kind))
+
+
+_BOARD_SCENARIOS = _scenarios("board")
 
 
 _SIM_BOARD = typer.Option("uno", "--board", help="Simulated board: uno or mega2560.")
@@ -312,7 +325,9 @@ def sim(
         )
     if board not in BOARDS:
         raise typer.BadParameter(f"unknown board {board!r}; known: {', '.join(sorted(BOARDS))}")
-    plant = scenario.split("-")[0]
+    from scenarios import get_scenario
+
+    plant = get_scenario(scenario).plant
     elf = firmware_elf(board, plant)
     if not elf.exists():
         typer.echo(f"error: {elf} is missing; build it with `make build`", err=True)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -60,20 +62,27 @@ def run_scenario(name: str, out: Path | None, as_json: bool, **kwargs: Any) -> N
     Parameters
     ----------
     name : str
-        Key of :data:`emulator.cosim.scenarios.SCENARIOS`.
+        Key of :data:`scenarios.SCENARIOS`.
     out : pathlib.Path or None
         Output folder (default ``out/<name>``).
     as_json : bool
         Print the metrics as one JSON object instead of the table.
     **kwargs
-        Passed to the scenario function (seed, duration_s, node_factory, ...).
+        Fields of :class:`scenarios.ScenarioOptions` (seed, duration_s, node_factory, ...) and
+        the scenario's own options.
     """
+    from dataclasses import fields
+
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
-    from emulator.cosim.scenarios import SCENARIOS
+    from scenarios import ScenarioOptions, get_scenario
 
+    scenario = get_scenario(name)
+    common = {f.name for f in fields(ScenarioOptions)}
+    opts = {k: v for k, v in kwargs.items() if k in common}
+    extra = {k: v for k, v in kwargs.items() if k not in common}
     out_dir = out if out is not None else Path("out") / name
     console = Console(stderr=True)
     try:
@@ -87,134 +96,79 @@ def run_scenario(name: str, out: Path | None, as_json: bool, **kwargs: Any) -> N
             disable=as_json or not console.is_terminal,
         ) as bar:
             task = bar.add_task(name, total=None)
-            result = SCENARIOS[name](
-                out_dir, progress=lambda t: bar.update(task, completed=max(t, 0.0)), **kwargs
-            )
+
+            def progress(t: float) -> None:
+                bar.update(task, completed=max(t, 0.0))
+
+            result = scenario(out_dir, ScenarioOptions(progress=progress, **opts), **extra)
     except (ValueError, ImportError, OSError, RuntimeError) as exc:
         console.print(f"[red]error:[/] {exc}")
         raise typer.Exit(code=2) from None
     if as_json:
-        sys.stdout.write(json.dumps({**result["metrics"], "out_dir": result["out_dir"]}) + "\n")
+        sys.stdout.write(json.dumps({**result.metrics, "out_dir": result.out_dir}) + "\n")
         return
-    table = Table(title=f"{name} (thesis {result['metrics']['thesis']})")
+    table = Table(title=f"{name} (thesis {result.metrics['thesis']})")
     for col in ("metric", "ours", "thesis"):
         table.add_column(col)
-    for metric, ours, thesis in result["table"]:
+    for metric, ours, thesis in result.table:
         table.add_row(metric, _fmt(ours), _fmt(thesis))
     Console().print(table)
-    rtf = result["metrics"]["run"]["real_time_factor"]
+    rtf = result.metrics["run"]["real_time_factor"]
     speed = f"real-time factor {rtf:.1f}x; " if rtf == rtf else ""  # NaN: several runs
-    typer.echo(f"{speed}plots, trace and metrics in {result['out_dir']}/")
+    typer.echo(f"{speed}plots, trace and metrics in {result.out_dir}/")
 
 
-@app.command("quadrotor-climb")
-def quadrotor_climb(
-    out: Path = _OUT,
-    seed: int = _SEED,
-    duration: float = _DUR,
-    as_json: bool = _JSON,
-    no_scheme: bool = _NOSCHEME,
-    distance: float = _DIST,
-    radio: list[str] = _RADIO,
-) -> None:
-    """Climbing manoeuvre with random air disturbances (thesis §5.4, Figs 5.1-5.8)."""
-    run_scenario(
-        "quadrotor-climb",
-        out,
-        as_json,
-        seed=seed,
-        duration_s=duration,
-        scheme=not no_scheme,
-        distance_m=distance,
-        radio=_radio(radio),
-    )
+def _option(extra: Any) -> typer.models.OptionInfo:
+    flag = "--" + extra.name.replace("_", "-")
+    default = False if extra.kind is bool else None
+    return typer.Option(default, flag, help=extra.help)
 
 
-@app.command("crane-steps")
-def crane_steps(
-    out: Path = _OUT,
-    seed: int = _SEED,
-    duration: float = _DUR,
-    as_json: bool = _JSON,
-    no_scheme: bool = _NOSCHEME,
-    compare_delayless: bool = typer.Option(
-        False, "--compare-delayless", help="Also run G(s,1,1) (§3.2.11 comparison)."
-    ),
-    compare_zoh: bool = typer.Option(
-        False, "--compare-zoh", help="Also run ZOH reconstruction (§3.2.11 comparison)."
-    ),
-    distance: float = _DIST,
-    radio: list[str] = _RADIO,
-) -> None:
-    """Step commands of the tower crane, nonlinear vs linear loop (thesis §3.2.11)."""
-    run_scenario(
-        "crane-steps",
-        out,
-        as_json,
-        seed=seed,
-        duration_s=duration,
-        scheme=not no_scheme,
-        compare_delayless=compare_delayless,
-        compare_zoh=compare_zoh,
-        distance_m=distance,
-        radio=_radio(radio),
-    )
+def _command(scenario: Any) -> Callable[..., None]:
+    """``wnc sim <name>``: the common options, the scenario's own, then distance and radio."""
+    P = inspect.Parameter
+    params = [
+        P("out", P.KEYWORD_ONLY, default=_OUT, annotation=Path),
+        P("seed", P.KEYWORD_ONLY, default=_SEED, annotation=int),
+        P("duration", P.KEYWORD_ONLY, default=_DUR, annotation=float),
+        P("as_json", P.KEYWORD_ONLY, default=_JSON, annotation=bool),
+        P("no_scheme", P.KEYWORD_ONLY, default=_NOSCHEME, annotation=bool),
+    ]
+    for extra in scenario.extras:
+        params.append(P(extra.name, P.KEYWORD_ONLY, default=_option(extra), annotation=extra.kind))
+    if scenario.radio_options:
+        params.append(P("distance", P.KEYWORD_ONLY, default=_DIST, annotation=float))
+        params.append(P("radio", P.KEYWORD_ONLY, default=_RADIO, annotation=list[str]))
+
+    def command(**kw: Any) -> None:
+        for extra in scenario.extras:
+            value = kw[extra.name]
+            msg = extra.check(value) if extra.check is not None and value is not None else None
+            if msg:
+                raise typer.BadParameter(msg)
+        options: dict[str, Any] = {
+            "seed": kw["seed"],
+            "duration_s": kw["duration"],
+            "scheme": not kw["no_scheme"],
+            **{e.name: kw[e.name] for e in scenario.extras},
+        }
+        if scenario.radio_options:
+            options["distance_m"] = kw["distance"]
+            options["radio"] = _radio(kw["radio"])
+        run_scenario(scenario.name, kw["out"], kw["as_json"], **options)
+
+    command.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+    command.__annotations__ = {p.name: p.annotation for p in params}
+    command.__doc__ = scenario.summary
+    command.__name__ = scenario.name.replace("-", "_")
+    return command
 
 
-def _plain_scenario(name: str, doc: str) -> None:
-    """Register ``wnc sim <name>``: a scenario with only the common options."""
+def _register_commands() -> None:
+    from scenarios import SCENARIOS
 
-    def command(
-        out: Path = _OUT,
-        seed: int = _SEED,
-        duration: float = _DUR,
-        as_json: bool = _JSON,
-        no_scheme: bool = _NOSCHEME,
-    ) -> None:
-        run_scenario(name, out, as_json, seed=seed, duration_s=duration, scheme=not no_scheme)
-
-    command.__doc__ = doc
-    command.__name__ = name.replace("-", "_")
-    app.command(name)(command)
+    for scenario in SCENARIOS.values():
+        app.command(scenario.name)(_command(scenario))
 
 
-_plain_scenario(
-    "quadrotor-contours",
-    "eps1, eps2 contour maps over small beta and alpha grids (thesis §5.4, Figs 5.9-5.12).",
-)
-_plain_scenario(
-    "robot-meander",
-    "Planar robot drawing a meander under random forces (thesis §4.4, Figs 4.2-4.4).",
-)
-_plain_scenario(
-    "robot-spiral", "Planar robot drawing an Archimedean spiral (thesis §4.4, Figs 4.5-4.7)."
-)
-
-
-@app.command("pmsm-speed")
-def pmsm_speed(
-    out: Path = _OUT,
-    seed: int = _SEED,
-    duration: float = _DUR,
-    as_json: bool = _JSON,
-    no_scheme: bool = _NOSCHEME,
-    psi_r: float = typer.Option(
-        None, "--psi-r", help="Magnet flux, in N m/A (default 0.031 suspected; 0.9 printed)."
-    ),
-    distance: float = _DIST,
-    radio: list[str] = _RADIO,
-) -> None:
-    """PMSM speed tracking, zero and random load torque (thesis §2.4, Figs 2.4-2.6)."""
-    if psi_r is not None and not psi_r > 0:
-        raise typer.BadParameter("--psi-r must be > 0")
-    run_scenario(
-        "pmsm-speed",
-        out,
-        as_json,
-        seed=seed,
-        duration_s=duration,
-        scheme=not no_scheme,
-        psi_r=psi_r,
-        distance_m=distance,
-        radio=_radio(radio),
-    )
+_register_commands()

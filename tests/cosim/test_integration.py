@@ -31,14 +31,14 @@ import pytest
 
 from emulator.cosim.affine import AffinePlant
 from emulator.cosim.bounds import FLOAT32_EPS, dqi_bound, hold_bound, max_abs_derivative
-from emulator.cosim.controllers import quadrotor_loop, runtime, scenario_data
 from emulator.cosim.loop import run_loop
-from emulator.cosim.scenarios import quadrotor_command
 from emulator.radio import load_radio_params
 from ground.protocol.node_config import load_node_config
 from plants.registry import get_plant
 from plants.sim_linear import LinearPlant
 from plants.simulator import simulate
+from scenarios.controllers import quadrotor_loop, runtime, scenario_data
+from scenarios.quadrotor import quadrotor_command
 
 T_END = 4.0  # s: the climbing command has done most of its transient
 DT_REF = 0.0005  # s: reference grid, divides the node tick; delays rounded to it

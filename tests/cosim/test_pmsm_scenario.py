@@ -3,7 +3,7 @@
 The co-simulated run (firmware node, two 802.15.4 networks, ground node) is kept short (2 s
 after release, both load cases); the reference it is checked against is independent of the
 protocol: the same controller on the nonlinear motor with exact constant delays (delay
-simulator, :func:`emulator.cosim.pmsm.run_ideal`).
+simulator, :func:`scenarios.pmsm.run_ideal`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from emulator.cosim.pmsm import (
+from scenarios import ScenarioOptions
+from scenarios.pmsm import (
     PMSMSpeedController,
     pmsm_margins,
     pmsm_plant,
@@ -31,7 +32,7 @@ T_RUN_S = 2.0  # s: the sigmoid (centre 1.1 s) has risen to 99.97 %; the oversho
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("pmsm")
-    return pmsm_speed(out, seed=3, duration_s=T_RUN_S)
+    return pmsm_speed(out, ScenarioOptions(seed=3, duration_s=T_RUN_S))
 
 
 def test_inner_controller_decouples_without_delay():
@@ -85,7 +86,7 @@ def test_ideal_loop_settles_on_the_reference():
 def test_delays_constant_and_complete(run):
     """Scheme on, 20 m, no loss: every cycle complete; end-to-end delay constant (spread below
     one node tick) and equal to 3(n_s+1)T_s plus a constant in [0, T_s/r_p]."""
-    m = run["metrics"]
+    m = run.metrics
     for case in ("no_load", "random_load"):
         for link, nominal in (("uplink", m["tau_psi_s"]), ("downlink", m["tau_u_s"])):
             rep = m["cases"][case]["delays"][link]
@@ -113,7 +114,7 @@ def test_speed_tracks_like_the_ideal_delay_loop(run):
     (≈ 1.5 ms radio floor up, one 5 ms tick down) and |dω/dt| ≤ ~100 rad/s² on the ramp, so
     ≲ 0.65 rad/s, plus the DQI error on the 40 ms uplink cycle (measured 0.23 rad/s). Tracking
     of the reference: max |ω − r| < 8 rad/s (the delayed loop overshoots, measured 7.5)."""
-    m = run["metrics"]["cases"]
+    m = run.metrics["cases"]
     assert m["no_load"]["max_abs_speed_diff_vs_ideal_delays_rad_s"] < 1.0
     assert m["no_load"]["tracking"]["max_abs_error_rad_s"] < 8.0
     # Random load (|T_L| ≤ 0.05 N m): larger, still bounded deviations (§2.4 "small deviations").
@@ -126,7 +127,7 @@ def test_speed_tracks_like_the_ideal_delay_loop(run):
 def test_run_writes_its_folder(run):
     from pathlib import Path
 
-    out = Path(run["out_dir"])
+    out = Path(run.out_dir)
     for name in (
         "fig2_3_load_torque",
         "fig2_4_speed",

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from emulator.cosim.bounds import dqi_bound, max_abs_derivative
-from emulator.cosim.controllers import quadrotor_loop, scenario_data
 from emulator.cosim.delays import cycle_sample_times, link_report
 from ground.node.ground_node import GroundNode
 from ground.protocol.core import LinkConfig, Transmitter
 from ground.protocol.node_config import load_node_config
+from scenarios.controllers import quadrotor_loop, scenario_data
 
 
 @pytest.fixture(scope="module")
@@ -143,10 +143,12 @@ def test_cli_sim_error_exit(tmp_path):
 def test_scheme_off_baseline_delay_varies(tmp_path):
     """With the scheme off the effective delay (age of the held value) spreads over >= one tick;
     with it on, the end-to-end delay is constant (spread below one tick)."""
-    from emulator.cosim.scenarios import quadrotor_climb
+    from scenarios import ScenarioOptions
+    from scenarios.quadrotor import quadrotor_climb
 
-    off = quadrotor_climb(tmp_path, duration_s=1.0, scheme=False, write=False)["metrics"]
-    on = quadrotor_climb(tmp_path, duration_s=1.0, scheme=True, write=False)["metrics"]
+    off = quadrotor_climb(tmp_path, ScenarioOptions(duration_s=1.0, scheme=False, write=False))
+    on = quadrotor_climb(tmp_path, ScenarioOptions(duration_s=1.0, scheme=True, write=False))
+    off, on = off.metrics, on.metrics
     cfg = load_node_config("quadrotor")
     age = off["delays"]["uplink"]["age_at_use"]
     assert age["max_s"] - age["min_s"] >= cfg.sub_s * (len(cfg.measured) - 1) - 1e-9
@@ -156,9 +158,10 @@ def test_scheme_off_baseline_delay_varies(tmp_path):
 
 def test_crane_steps_short_run_delays_and_direction(tmp_path):
     """Crane loop end to end (2 s): constant delays 3(n_s+1)T_s + d_floor, outputs move to ω."""
-    from emulator.cosim.scenarios import crane_steps
+    from scenarios import ScenarioOptions
+    from scenarios.crane import crane_steps
 
-    m = crane_steps(tmp_path, duration_s=2.0, write=False)["metrics"]
+    m = crane_steps(tmp_path, ScenarioOptions(duration_s=2.0, write=False)).metrics
     cfg = load_node_config("crane")
     up, down = m["delays"]["uplink"], m["delays"]["downlink"]
     # 5 measured signals: 3·6·10 ms = 0.18 s; 3 commands: 0.12 s (thesis §3.2.11, READING.md)
@@ -174,7 +177,8 @@ def test_crane_steps_short_run_delays_and_direction(tmp_path):
 
 def test_robot_commands_and_short_run(tmp_path):
     """§4.4 commands (meander steps, spiral radius 0.005·(6.5π − t)) and a 2 s loop run."""
-    from emulator.cosim.scenarios import robot_command, robot_path
+    from scenarios import ScenarioOptions
+    from scenarios.robot import robot_command, robot_path
 
     d = scenario_data()
     mea = robot_command("meander", d)
@@ -185,7 +189,7 @@ def test_robot_commands_and_short_run(tmp_path):
     for t in (0.0, 5.0, 15.0):
         assert np.hypot(*(spi(t) - c)) == pytest.approx(0.005 * (6.5 * np.pi - t), rel=1e-12)
     assert np.allclose(spi(21.0), c)
-    m = robot_path(tmp_path, "meander", duration_s=2.0, write=False)["metrics"]
+    m = robot_path(tmp_path, ScenarioOptions(duration_s=2.0, write=False), path="meander").metrics
     assert m["delays"]["uplink"]["nominal_end_to_end_s"] == pytest.approx(0.21)
     assert m["delays"]["downlink"]["nominal_end_to_end_s"] == pytest.approx(0.12)
     assert m["delays"]["uplink"]["constant_within_one_tick"]
@@ -194,13 +198,14 @@ def test_robot_commands_and_short_run(tmp_path):
 
 def test_run_is_deterministic(tmp_path):
     """Same seed, same inputs: bit-identical trajectories (lockstep timeline, seeded radio)."""
-    from emulator.cosim.scenarios import quadrotor_climb
+    from scenarios import ScenarioOptions
+    from scenarios.quadrotor import quadrotor_climb
 
-    a = quadrotor_climb(tmp_path / "a", duration_s=1.0)
-    b = quadrotor_climb(tmp_path / "b", duration_s=1.0)
+    a = quadrotor_climb(tmp_path / "a", ScenarioOptions(duration_s=1.0))
+    b = quadrotor_climb(tmp_path / "b", ScenarioOptions(duration_s=1.0))
     ta = np.load(tmp_path / "a" / "trace.npz")
     tb = np.load(tmp_path / "b" / "trace.npz")
     assert np.array_equal(ta["x"], tb["x"]) and np.array_equal(ta["u_applied"], tb["u_applied"])
-    assert a["metrics"]["eps1_vx_printed_pct"] == b["metrics"]["eps1_vx_printed_pct"]
-    c = quadrotor_climb(tmp_path / "c", duration_s=1.0, seed=2, write=False)
-    assert c["metrics"]["eps1_vx_printed_pct"] != a["metrics"]["eps1_vx_printed_pct"]
+    assert a.metrics["eps1_vx_printed_pct"] == b.metrics["eps1_vx_printed_pct"]
+    c = quadrotor_climb(tmp_path / "c", ScenarioOptions(duration_s=1.0, seed=2, write=False))
+    assert c.metrics["eps1_vx_printed_pct"] != a.metrics["eps1_vx_printed_pct"]

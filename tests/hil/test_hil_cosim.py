@@ -21,8 +21,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from emulator.cosim.scenarios import quadrotor_climb
 from hil.board_node import BoardNode
+from scenarios import ScenarioOptions
+from scenarios.quadrotor import quadrotor_climb
 
 DURATION_S = 3.0
 
@@ -32,7 +33,7 @@ def traces(tmp_path_factory) -> dict[str, dict[str, np.ndarray]]:
     out = {}
     for kind, factory in (("emulated", None), ("uno", BoardNode.factory("uno"))):
         folder = tmp_path_factory.mktemp(kind)
-        quadrotor_climb(folder, seed=3, duration_s=DURATION_S, node_factory=factory)
+        quadrotor_climb(folder, ScenarioOptions(3, DURATION_S, node_factory=factory))
         with np.load(Path(folder) / "trace.npz") as z:
             out[kind] = {k: z[k] for k in z.files}
     return out

@@ -12,10 +12,10 @@ from types import SimpleNamespace
 import pytest
 from typer.testing import CliRunner
 
-from emulator.cosim.controllers import link_delays_s
 from ground.cli.main import app
 from ground.protocol.node_config import bench_database, load_node_config
 from hil.realtime import repeat_until_realtime
+from scenarios.controllers import link_delays_s
 
 runner = CliRunner()
 

@@ -1,6 +1,6 @@
 """``make demo``: the quadrotor climbing manoeuvre and the crane steps, end to end.
 
-``python -m emulator.cosim.demo [OUT_DIR]`` runs both scenarios on the embedded default (the
+``python -m scenarios.demo [OUT_DIR]`` runs both scenarios on the embedded default (the
 firmware application's C code as the plant-side node, the C protocol core at the ground, the
 802.15.4 radio model, the nonlinear plants), prints one table (metric, ours, thesis) and the
 folders holding the plots, traces and metrics.
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from emulator.cosim.scenarios import SCENARIOS
+    from scenarios import get_scenario
 
     args = sys.argv[1:] if argv is None else argv
     root = Path(args[0]) if args else Path("out") / "demo"
@@ -45,14 +45,14 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("quadrotor-climb", "crane-steps"):
         console.print(f"running {name} ...")
         t1 = time.perf_counter()
-        result = SCENARIOS[name](root / name)
-        run = result["metrics"]["run"]
-        for metric, ours, thesis in result["table"]:
+        result = get_scenario(name)(root / name)
+        run = result.metrics["run"]
+        for metric, ours, thesis in result.table:
             table.add_row(name, metric, _fmt(ours), _fmt(thesis))
         table.add_row(
             name, "real-time factor (simulated s per wall s)", _fmt(run["real_time_factor"]), "-"
         )
-        folders.append((name, result["out_dir"], time.perf_counter() - t1))
+        folders.append((name, result.out_dir, time.perf_counter() - t1))
     console.print(table)
     for name, folder, wall in folders:
         console.print(

@@ -115,6 +115,32 @@ class LoopDesign:
     tau_psi_s: float
     info: dict[str, Any]
 
+    @property
+    def psi_bar(self) -> Array:
+        """Measured signals at the operating point (the controller sees deviations from it)."""
+        return self.op.psi
+
+    @property
+    def u_bar(self) -> Array:
+        """Commands at the operating point (the controller's output is added to it)."""
+        return self.op.u
+
+    def controller(self, dt_s: float, delayless: bool = False) -> Any:
+        """A fresh controller of the loop ticking every ``dt_s`` (:func:`runtime`).
+
+        Parameters
+        ----------
+        dt_s : float
+            Controller tick, in s.
+        delayless : bool
+            The delayless controller ``G(s, 1, 1)`` of the §3.2.11 comparison.
+
+        Returns
+        -------
+        RuntimeController
+        """
+        return runtime(self, dt_s, delayless=delayless)
+
 
 def runtime(loop: LoopDesign, dt_s: float, delayless: bool = False) -> Any:
     """A fresh :class:`~ground.controller.runtime.RuntimeController` of the loop.

@@ -1,12 +1,12 @@
 """PMSM speed tracking of §2.4 (Figs 2.4–2.6) in the co-simulation (``wnc sim pmsm-speed``).
 
-The loop of ch. 2 is not of the ``K``/``G`` form of :mod:`emulator.cosim.controllers`: the inner
-controller (2.2) is bilinear in the delayed states. So this module has its own thin loop on top
-of :class:`emulator.cosim.engine.Cosim` (the public engine, unchanged): the ground node
-(:class:`ground.node.ground_node.GroundNode`) runs :class:`PMSMSpeedController` — the PI of
-eq. 2.6 producing ``w_q`` from the reconstructed speed, then eq. 2.2 producing ``u_d, u_q`` from
-the reconstructed ``(i_d, i_q, ω)`` — and the plant-side node is the firmware application
-(``firmware/config/pmsm.toml``: three states up, two voltages down).
+The loop of ch. 2 is not of the ``K``/``G`` form of :mod:`scenarios.controllers`: the inner
+controller (2.2) is bilinear in the delayed states. It runs through the same loop as every other
+scenario (:func:`emulator.cosim.loop.run_loop`) with its own controller (:class:`PMSMLoop`):
+the ground node (:class:`ground.node.ground_node.GroundNode`) runs :class:`PMSMSpeedController`
+— the PI of eq. 2.6 producing ``w_q`` from the reconstructed speed, then eq. 2.2 producing
+``u_d, u_q`` from the reconstructed ``(i_d, i_q, ω)`` — and the plant-side node is the firmware
+application (``firmware/config/pmsm.toml``: three states up, two voltages down).
 
 Delays. With T_s = 10 ms the scheme gives ``τ_ψ = 3(3+1)T_s = 0.12 s`` up and
 ``τ_u = 3(2+1)T_s = 0.09 s`` down. In (2.3) the states enter only through the round trip
@@ -34,22 +34,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from emulator.cosim.loop import LoopRun, run_loop
+from scenarios.registry import ScenarioOptions, ScenarioResult
+
 __all__ = [
     "DATA_PATH",
-    "PMSMRun",
+    "PMSMLoop",
     "PMSMSpeedController",
     "pmsm_margins",
     "pmsm_plant",
     "pmsm_reference",
     "pmsm_speed",
     "run_ideal",
-    "run_pmsm_loop",
     "scenario_inputs",
     "tracking_metrics",
 ]
 
 Array = NDArray[np.float64]
-Progress = Callable[[float], None] | None
 
 #: Scenario inputs (value/unit/source tables).
 DATA_PATH = Path(__file__).resolve().parent / "data" / "pmsm_scenario.toml"
@@ -248,130 +249,54 @@ def pmsm_margins(psi_r: float, round_trip_s: float, d: dict[str, Any]) -> dict[s
     }
 
 
-@dataclass
-class PMSMRun:
-    """One co-simulated run: engine result, ground log, delays, counters.
+@dataclass(frozen=True)
+class PMSMLoop:
+    """The §2.4 loop as :func:`emulator.cosim.loop.run_loop` takes it (a
+    :class:`~emulator.cosim.loop.GroundLoop`): :class:`PMSMSpeedController` on absolute values.
 
     Parameters
     ----------
-    result : CosimResult
-        The engine's result (:class:`emulator.cosim.engine.CosimResult`).
-    t_ground : ndarray, shape (n,)
-        Ground ticks from the release on, in s since the release.
-    psi_r : ndarray, shape (n, 3)
-        ψ as reconstructed by the ground node at those ticks (``[i_d, i_q, ω]``; not the
-        magnet flux).
-    u_cmd : ndarray, shape (n, 2)
-        Voltages ``[u_d, u_q]`` the ground node sent at those ticks, in V.
-    delays : dict
-        Measured delays of both links (:func:`emulator.cosim.delays.link_report` and fitted
-        delays with the scheme; the baseline's delay report without it).
-    counters : dict
-        Receiver and decoder counters of both nodes and the number of frames sent per link.
-    scheme : bool
-        ``True`` for the transmission scheme, ``False`` for the periodic ZOH baseline.
-    """
-
-    result: Any
-    t_ground: Array
-    psi_r: Array
-    u_cmd: Array
-    delays: dict[str, Any]
-    counters: dict[str, Any]
-    scheme: bool
-
-
-def run_pmsm_loop(
-    cfg: Any,
-    plant: Any,
-    d: dict[str, Any],
-    duration_s: float,
-    dt_s: float,
-    *,
-    xi_half_steps: ArrayLike | None = None,
-    warmup_s: float = 1.0,
-    seed: int = 1,
-    distance_m: float = 20.0,
-    radio_params: Any | None = None,
-    scheme: bool = True,
-    node_factory: Callable[[Any, float], Any] | None = None,
-    progress: Progress = None,
-) -> PMSMRun:
-    """Co-simulate the §2.4 loop once: motor at rest, firmware node, two radios, ground node.
-
-    Parameters
-    ----------
-    cfg : NodeConfig
-        ``firmware/config/pmsm.toml``.
     plant : PMSM
         Motor (its ψ_r is also the controller's).
     d : dict
-        :func:`scenario_inputs`.
-    duration_s, dt_s : float
-        Horizon after release and plant step (divides ``cfg.sub_s``).
-    xi_half_steps : array_like, optional
-        Load torque at every half step (``(2n+1, 1)``, N m); default zero.
-    warmup_s : float
-        Locking time with the motor held at rest.
-    seed : int
-        Seed of the two radio networks.
-    distance_m : float
-        Motor–ground distance.
-    radio_params : RadioParams, optional
-        Radio parameters (default the TrueTime set).
-    scheme : bool
-        Synchronized transmission + DQI (firmware) or the baseline (periodic sends, ZOH).
-    node_factory : callable, optional
-        ``node_factory(cfg, t0_s)``: the plant-side node (default the emulated firmware).
-    progress : callable, optional
-        Progress callback (simulated time).
-
-    Returns
-    -------
-    PMSMRun
+        :func:`scenario_inputs` (gains).
     """
-    from emulator.cosim.engine import Cosim
-    from emulator.cosim.loop import radio_networks, run_counters, scheme_delays
-    from ground.node.ground_node import GroundNode
 
-    up, down = radio_networks(seed, distance_m, radio_params)
-    ctrl = _controller(plant, d, cfg.sub_s)
-    ref = pmsm_reference(d)
-    t_rel = float(warmup_s)
-    zeros_psi, zeros_u = np.zeros(len(cfg.measured)), np.zeros(len(cfg.commands))
+    plant: Any
+    d: dict[str, Any]
 
-    def ref_timeline(t: float) -> Array:
-        return ref(t - t_rel)
+    @property
+    def psi_bar(self) -> Array:
+        """Zero: the controller gets the reconstructed ``[i_d, i_q, ω]`` themselves."""
+        return np.zeros(len(self.plant.state_names))
 
-    if scheme:
-        from emulator.node.emulated import EmulatedNode
+    @property
+    def u_bar(self) -> Array:
+        """Zero: the controller's voltages are applied as they are."""
+        return np.zeros(len(self.plant.input_names))
 
-        factory = node_factory if node_factory is not None else EmulatedNode
-        pnode: Any = factory(cfg, 0.0)
-        gnode: Any = GroundNode(cfg, ctrl, zeros_psi, zeros_u, ref_timeline, t0_s=0.0)
-    else:
-        from emulator.cosim.baseline import BaselineGround, BaselinePlantNode
+    def controller(self, dt_s: float, delayless: bool = False) -> PMSMSpeedController:
+        """A fresh :class:`PMSMSpeedController` sampled every ``dt_s``.
 
-        pnode = BaselinePlantNode(cfg, t0_s=0.0)
-        gnode = BaselineGround(cfg, ctrl, zeros_psi, zeros_u, ref_timeline, t0_s=0.0)
-        pnode.peer, gnode.peer = gnode, pnode
-    safe = np.array([c.safe for c in cfg.commands])
-    x0 = np.zeros(len(plant.state_names))  # §2.4: "initially, the motor is assumed to rest"
-    sim = Cosim(plant, x0, pnode, gnode, up, down, dt_s, cfg.sub_s, safe, None, xi_half_steps)
-    res = sim.run(duration_s, warmup_s, progress)
-    log = gnode.log
-    tg = np.asarray(log.t_tick) - t_rel
-    keep = tg >= 0.0
-    psi_r = np.asarray(log.psi_r)[keep]
-    u_cmd = np.asarray(log.u)[keep]
-    tg = tg[keep]
-    delays = (
-        scheme_delays(cfg, res, gnode, gnode.log, tg, psi_r, u_cmd, res.x)
-        if scheme
-        else gnode.delay_report(res, pnode)
-    )
-    counters = run_counters(res, gnode, pnode)
-    return PMSMRun(res, tg, psi_r, u_cmd, delays, counters, scheme)
+        Parameters
+        ----------
+        dt_s : float
+            The ground node's tick, in s.
+        delayless : bool
+            Must be ``False``: the ch. 2 controller has no delay-dependent part to drop.
+
+        Returns
+        -------
+        PMSMSpeedController
+
+        Raises
+        ------
+        ValueError
+            For ``delayless=True``.
+        """
+        if delayless:
+            raise ValueError("the PMSM controller (eq. 2.2, 2.6) has no delayless variant")
+        return _controller(self.plant, self.d, dt_s)
 
 
 def run_ideal(
@@ -455,59 +380,39 @@ def tracking_metrics(t: Array, omega: Array, r: Array) -> dict[str, float]:
 
 
 def _load_signals(plant: Any, seed: int, T: float, dt: float) -> tuple[Any, Array]:
-    from emulator.cosim.scenarios import half_step_samples
     from plants.disturbances import pmsm_random_load
+    from scenarios.common import half_step_samples
 
     sig = pmsm_random_load(plant.params, seed, T + dt, dt)
     return sig, half_step_samples(sig, T, dt)
 
 
 def pmsm_speed(
-    out_dir: Path,
-    seed: int = 1,
-    duration_s: float | None = None,
-    scheme: bool = True,
-    psi_r: float | None = None,
-    write: bool = True,
-    progress: Progress = None,
-    node_factory: Callable[..., Any] | None = None,
-    distance_m: float | None = None,
-    radio: dict[str, float] | None = None,
-) -> dict[str, Any]:
+    out_dir: Path, opts: ScenarioOptions, /, *, psi_r: float | None = None
+) -> ScenarioResult:
     """Speed tracking of §2.4 with zero and with random load torque (Figs 2.4–2.6) end to end.
 
     Parameters
     ----------
     out_dir : pathlib.Path
         Output folder.
-    seed : int
-        Seed of the load torque and of the radio networks.
-    duration_s : float, optional
-        Horizon after release (default ``data/pmsm_scenario.toml``: 4 s).
-    scheme : bool
-        Transmission scheme on (firmware) or the baseline.
+    opts : ScenarioOptions
+        Common options (``duration_s`` default ``data/pmsm_scenario.toml``: 4 s; the seed is
+        also the load torque's; the progress reports the run in progress).
     psi_r : float, optional
         Magnet flux (default the scenario's 0.031 N m/A; 0.9 is the printed value).
-    write : bool
-        Write the folder (figures, trace, metrics).
-    progress : callable, optional
-        Progress callback (simulated time of the run in progress).
-    node_factory : callable, optional
-        Plant-side node ``node_factory(cfg, t0_s)`` (default the emulated firmware).
-    distance_m : float, optional
-        Motor–ground distance (default ``emulator/cosim/data/scenarios.toml``).
-    radio : dict, optional
-        Radio parameter overrides (:func:`emulator.radio.load_radio_params` keywords).
 
     Returns
     -------
-    dict
+    ScenarioResult
         ``metrics`` (JSON-able), ``table`` (rows metric/ours/thesis), ``out_dir``.
     """
-    from emulator.cosim.controllers import link_delays_s, scenario_data
     from emulator.cosim.output import split_samples
     from ground.protocol.node_config import load_node_config
+    from scenarios.common import loop_kwargs, result
+    from scenarios.controllers import link_delays_s, scenario_data
 
+    seed, duration_s, scheme = opts.seed, opts.duration_s, opts.scheme
     d = scenario_inputs()
     common = scenario_data()
     cfg = load_node_config("pmsm")
@@ -516,24 +421,15 @@ def pmsm_speed(
     T = float(d["duration"]) if duration_s is None else float(duration_s)
     dt = float(d["dt"])
     tau_u, tau_psi = link_delays_s(cfg)
-    radio_params = None
-    if radio:
-        from emulator.radio import load_radio_params
-
-        radio_params = load_radio_params(**radio)
     load_sig, load_half = _load_signals(plant, seed, T, dt)
-    kw = {
-        "warmup_s": float(common["warmup"]),
-        "seed": seed,
-        "distance_m": float(common["distance"]) if distance_m is None else float(distance_m),
-        "radio_params": radio_params,
-        "scheme": scheme,
-        "node_factory": node_factory,
-        "progress": progress,
-    }
+    kw = loop_kwargs(opts, common)
+    radio_params = kw["radio_params"]
+    loop = PMSMLoop(plant, d)
+    x0 = np.zeros(len(plant.state_names))  # §2.4: "initially, the motor is assumed to rest"
+    ref_fn = pmsm_reference(d)
     runs = {
-        "no_load": run_pmsm_loop(cfg, plant, d, T, dt, **kw),
-        "random_load": run_pmsm_loop(cfg, plant, d, T, dt, xi_half_steps=load_half, **kw),
+        "no_load": run_loop(loop, cfg, plant, x0, ref_fn, T, dt, **kw),
+        "random_load": run_loop(loop, cfg, plant, x0, ref_fn, T, dt, xi_half_steps=load_half, **kw),
     }
     loads = {"no_load": None, "random_load": lambda t: load_sig(t)[0]}
     ideal = {k: run_ideal(plant, d, T, dt, cfg.sub_s, tau_u, tau_psi, loads[k]) for k in runs}
@@ -608,10 +504,10 @@ def pmsm_speed(
         },
     }
     table = _table(metrics)
-    if write:
+    if opts.write:
         refs = {"ideal_delays": ideal, "thesis_delay": thesis_delay, "delayless": delayless}
         _write(out_dir, metrics, runs, refs, r_w, delay_arrays, plant)
-    return {"metrics": metrics, "table": table, "out_dir": str(out_dir)}
+    return result(metrics, table, out_dir)
 
 
 def _radio_floor(radio_params: Any | None, sent: list[tuple[float, bytes]]) -> dict[str, Any]:
@@ -722,7 +618,7 @@ def _table(m: dict[str, Any]) -> list[tuple[str, Any, Any]]:
 def _write(
     out_dir: Path,
     metrics: dict[str, Any],
-    runs: dict[str, PMSMRun],
+    runs: dict[str, LoopRun],
     refs: dict[str, dict[str, Any]],
     r_w: Array,
     delay_arrays: dict[str, Array],
