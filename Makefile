@@ -38,7 +38,7 @@ help:
 	@echo "  make firmware  build the core and firmware for host, AVR and PIC32; print sizes"
 	@echo "  make bench     run the benchmarks (figures go to docs/benchmarks.md by hand)"
 	@echo "  make setup     only bootstrap: Debian packages and .venv"
-	@echo "  make lint      ruff over the Python sources"
+	@echo "  make lint      ruff and mypy over the Python sources"
 
 # ---------------------------------------------------------------------------------------------
 # Bootstrap. apt runs only when a package is missing; the venv is rebuilt only when the pinned
@@ -84,6 +84,7 @@ bench: build $(BENCH_TARGETS)
 
 lint: setup
 	$(VENV)/bin/ruff check ground emulator hil plants scenarios tests bench
+	$(VENV)/bin/mypy
 
 clean:
 	rm -rf $(BUILD)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import cffi
 import numpy as np
@@ -39,10 +40,10 @@ size_t wnc_hil_profile_read(const wnc_hil_t *h, uint64_t *cycles, size_t cap);
 
 _ffi = cffi.FFI()
 _ffi.cdef(_CDEF)
-_lib = None
+_lib: Any = None  # the cdef'd functions exist only on the loaded library (cffi ABI mode)
 
 
-def _load() -> object:
+def _load() -> Any:
     global _lib
     if _lib is None:
         if not LIB_PATH.exists():
@@ -175,7 +176,8 @@ class AvrBoard:
             if n == 0:
                 break
             out += _ffi.buffer(self._buf, n)
-            cycles.append(np.frombuffer(_ffi.buffer(self._cyc, 8 * n), dtype=np.uint64).copy())
+            raw = memoryview(_ffi.buffer(self._cyc, 8 * n))
+            cycles.append(np.frombuffer(raw, dtype=np.uint64).copy())
         return bytes(out), (np.concatenate(cycles) if cycles else np.zeros(0, np.uint64))
 
     def watch_pin(self, port: str, bit: int) -> int:
@@ -214,4 +216,4 @@ class AvrBoard:
         words = (1 << 17) + 1  # 256 KiB, the largest AVR flash, and the sleep entry
         out = _ffi.new("uint64_t[]", words)
         n = self._lib.wnc_hil_profile_read(self._h, out, words)
-        return np.frombuffer(_ffi.buffer(out, 8 * n), dtype=np.uint64).copy()
+        return np.frombuffer(memoryview(_ffi.buffer(out, 8 * n)), dtype=np.uint64).copy()

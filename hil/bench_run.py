@@ -8,7 +8,7 @@ T_s / r_p) with the commands of :func:`bench_command`; the statistics start afte
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,6 +87,31 @@ class WarmupMark:
     def __getattr__(self, name: str) -> object:
         return getattr(self._node, name)
 
+    @property
+    def time_s(self) -> float:
+        """The node's current instant, in s."""
+        return self._node.time_s
+
+    def radio_in(self, frame: bytes) -> None:
+        """Pass radio bytes to the node.
+
+        Parameters
+        ----------
+        frame : bytes
+            Bytes arriving now.
+        """
+        self._node.radio_in(frame)
+
+    def sensors_in(self, values: list[float] | tuple[float, ...]) -> None:
+        """Pass sensor values to the node.
+
+        Parameters
+        ----------
+        values : sequence of float
+            One value per measured signal.
+        """
+        self._node.sensors_in(values)
+
     def advance(self, t_s: float) -> NodeOutput:
         """Advance the node to ``t_s`` (see :class:`~ground.node.interface.PlantSideNode`)."""
         if self.cycle is None and t_s >= self._t0_s:
@@ -159,7 +184,8 @@ class BenchRun:
 
 
 def run_bench(board: str, plant: str, seconds: float, hil: bool, warmup_s: float,
-              watch: list[tuple[str, int]] = (), profile: bool = False) -> BenchRun:  # fmt: skip
+              watch: Sequence[tuple[str, int]] = (),
+              profile: bool = False) -> BenchRun:  # fmt: skip
     """Run one image in the benchmark loop.
 
     Parameters

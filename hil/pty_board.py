@@ -24,6 +24,7 @@ import select
 import threading
 import time
 import tty
+from typing import Any
 
 from emulator.node.emulated import EmulatedNode
 from ground.node.interface import NodeOutput
@@ -79,7 +80,7 @@ class PtyBoard:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="wnc-pty-board", daemon=True)
         self._unplugged = False
-        self._bus: object | None = None
+        self._bus: Any = None  # a python-can bus with CAN (untyped here), else None
         self._can_thread: threading.Thread | None = None
         if can_channel is not None:
             import can
@@ -115,7 +116,7 @@ class PtyBoard:
             else:
                 for _, _, can_id, data in self._split.push(report):
                     msg = self._can.Message(arbitration_id=can_id, data=data, is_extended_id=False)
-                    self._bus.send(msg)  # type: ignore[attr-defined]
+                    self._bus.send(msg)
             self.counts["reports"] += 1
 
     def _can_run(self) -> None:
@@ -123,7 +124,7 @@ class PtyBoard:
         values = [0.0] * len(names)
         n_frames = (len(names) + 1) // 2
         while not self._stop.is_set():
-            msg = self._bus.recv(timeout=_POLL_S)  # type: ignore[attr-defined]
+            msg = self._bus.recv(timeout=_POLL_S)
             if msg is None:
                 continue
             k = msg.arbitration_id - BENCH_SENSOR_BASE_ID
@@ -173,7 +174,7 @@ class PtyBoard:
         self._thread.join(timeout=1.0)
         if self._can_thread is not None:
             self._can_thread.join(timeout=1.0)
-            self._bus.shutdown()  # type: ignore[attr-defined]
+            self._bus.shutdown()
             self._can_thread = None
         if not self._unplugged:
             self._unplugged = True

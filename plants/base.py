@@ -13,7 +13,7 @@ approximant around an operating point is
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -107,12 +107,36 @@ class LinearModel:
 class Plant(Protocol):
     """What every plant model provides (see module docstring for shapes and names)."""
 
-    name: str
-    state_names: tuple[str, ...]
-    input_names: tuple[str, ...]
-    disturbance_names: tuple[str, ...]
-    output_names: tuple[str, ...]
-    measured_names: tuple[str, ...]
+    # read-only members (properties): a plant's names are fixed tuples of its own length
+    @property
+    def name(self) -> str:
+        """Registry name."""
+        ...
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """State names (SI units in the names)."""
+        ...
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Input names."""
+        ...
+
+    @property
+    def disturbance_names(self) -> tuple[str, ...]:
+        """Disturbance names."""
+        ...
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        """Performance output names."""
+        ...
+
+    @property
+    def measured_names(self) -> tuple[str, ...]:
+        """Measured output names (the order of ``firmware/config/<plant>.toml``)."""
+        ...
 
     @property
     def params(self) -> Mapping[str, float]:
@@ -165,18 +189,11 @@ class Plant(Protocol):
         """
         ...
 
-    def trim(self, **options: float) -> OperatingPoint:
-        """Operating point for the plant-specific options (e.g. ``vx_m_s``, ``vz_m_s``).
-
-        Parameters
-        ----------
-        **options : float
-            Plant-specific, SI units with the unit in the name; see each plant's ``trim``.
-
-        Returns
-        -------
-        OperatingPoint
-        """
+    @property
+    def trim(self) -> Callable[..., OperatingPoint]:
+        """``trim(**options) -> OperatingPoint``: the operating point for the plant-specific
+        options (e.g. ``vx_m_s``, ``vz_m_s``; SI units with the unit in the name, each plant's
+        own keywords, see its ``trim``)."""
         ...
 
     def jacobians(self, x: Array, u: Array, xi: Array) -> tuple[Array, Array, Array]:

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 import scipy.linalg
@@ -99,7 +99,7 @@ class SampledSignal:
     @property
     def t_s(self) -> Array:
         """Sample times (s), shape ``(n_t,)``."""
-        return self.dt_s * np.arange(self.values.shape[1])
+        return cast(Array, self.dt_s * np.arange(self.values.shape[1]))
 
     def __call__(self, t_s: float) -> Array:
         """Value at time ``t_s`` (s), shape ``(batch, n_channels)``."""

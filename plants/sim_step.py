@@ -32,6 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 from math import ceil
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -123,7 +124,7 @@ def rk4_stability_limit(lam: complex) -> float:
     # The region lies inside |z| < 3 (its extent is 2.785 on the real and 2√2 on the imaginary
     # axis); scan s·|λ| in (0, 3.5] and bisect the first exit.
     r = np.linspace(1e-3, 3.5, 3500) / abs(lam)
-    outside = _rk4_amplification(r * lam) > 1.0 + _BOUNDARY_TOL
+    outside = _rk4_amplification(cast(NDArray[np.complex128], r * lam)) > 1.0 + _BOUNDARY_TOL
     if not outside.any():  # pragma: no cover - the region is bounded, cannot happen
         return float(r[-1])
     i = int(np.argmax(outside))
@@ -242,5 +243,9 @@ def suggest_step(
     """
     A = plant.linearize(op).A
     return step_for_eigenvalues(
-        np.linalg.eigvals(A), rtol=rtol, safety=safety, divides_s=divides_s, dt_max_s=dt_max_s
+        cast(NDArray[np.complex128], np.linalg.eigvals(A)),
+        rtol=rtol,
+        safety=safety,
+        divides_s=divides_s,
+        dt_max_s=dt_max_s,
     )

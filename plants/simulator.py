@@ -336,12 +336,13 @@ def simulate(
     ):
         block = StateSpaceBlock.from_any(controller)
     elif hasattr(controller, "A"):  # discrete control.StateSpace
-        period = dt_s if controller.dt is True else float(controller.dt)
+        ss: Any = controller  # control.StateSpace (untyped library)
+        period = dt_s if ss.dt is True else float(ss.dt)
         step_fn = DiscreteStateSpaceController(
-            controller.A,
-            controller.B,
-            controller.C,
-            controller.D,
+            ss.A,
+            ss.B,
+            ss.C,
+            ss.D,
             _whole_steps(period, dt_s, "controller dt"),
             u_bar,
             psi_bar,
@@ -575,7 +576,13 @@ def _run_block(
 
     xi0 = xi_at(0.0)
     xi_next = xi0
-    x_prev = f_prev = xc_prev = fc_prev = u_end = psi_end = None
+    # values at the end of the previous step (none before step 0)
+    x_prev: Array | None = None
+    f_prev: Array | None = None
+    xc_prev: Array | None = None
+    fc_prev: Array | None = None
+    u_end: Array | None = None
+    psi_end: Array | None = None
     for k in range(n_steps + 1):
         t_k = k * dt
         psi_k = plant.measured(x)
@@ -590,11 +597,12 @@ def _run_block(
         f0 = plant.f(x, u_a, xi_k)
         fc0 = xc @ AT + (psi_d - psi_bar) @ BT
         if k > 0 and (m1 > 0 or m2 > 0):
+            assert x_prev is not None and f_prev is not None  # set at the end of step k - 1
             # The Hermite interpolant of step k−1 needs the derivative at t_k from the left: the
             # same as f0 unless the inputs jump at t_k (e.g. history → first command at τ1).
             # Without a delay the signal is a function of the current state, hence continuous.
-            psi_left = psi_end if m2 > 0 else psi_d
-            u_left = u_end if m1 > 0 else command(xc, psi_left)
+            psi_left = psi_end if m2 > 0 and psi_end is not None else psi_d
+            u_left = u_end if m1 > 0 and u_end is not None else command(xc, psi_left)
             f_left, fc_left = f0, fc0
             if not np.array_equal(u_left, u_a):
                 f_left = plant.f(x, u_left, xi_k)
@@ -605,6 +613,7 @@ def _run_block(
             if m2 > 0:
                 psi_buf.write(2 * k - 1, psi_mid)
             if m1 > 0:
+                assert xc_prev is not None and fc_prev is not None
                 xc_mid = _hermite_mid(xc_prev, fc_prev, xc, fc_left, dt)
                 psi_d_mid = psi_mid if m2 == 0 else psi_buf.read(2 * k - 1 - 2 * m2)
                 u_buf.write(2 * k - 1, command(xc_mid, psi_d_mid))

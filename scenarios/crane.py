@@ -115,8 +115,10 @@ def crane_steps(
         return step if t >= 0.0 else zero
 
     common = loop_kwargs(opts, d, node=False)
-    main = {"progress": opts.progress, "node_factory": opts.node_factory}
-    run = run_loop(loop, cfg, plant, loop.op.x, omega, T, dt, **main, **common)
+    node, progress = opts.node_factory, opts.progress
+    run = run_loop(
+        loop, cfg, plant, loop.op.x, omega, T, dt, progress=progress, node_factory=node, **common
+    )
     ref = linear_reference(loop, omega, T, dt)
     res = run.result
     y_nl = run.y

@@ -338,7 +338,7 @@ def run_ideal(
     ctrl = _controller(plant, d, tick_s)
     ref = pmsm_reference(d)
     every = round(tick_s / dt_s)
-    state = {"k": 0, "u": np.zeros(len(plant.input_names))}
+    state: dict[str, Any] = {"k": 0, "u": np.zeros(len(plant.input_names))}
 
     def step(t: float, psi_d: Array) -> Array:
         if state["k"] % every == 0:

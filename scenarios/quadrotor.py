@@ -10,7 +10,7 @@ networks and the ground node, and compares it with the linear closed loop of the
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -75,8 +75,8 @@ def quadrotor_climb(
     opts: ScenarioOptions,
     /,
     *,
-    alpha: tuple[float, float] | None = None,
-    beta: tuple[float, float] | None = None,
+    alpha: Sequence[float] | None = None,
+    beta: Sequence[float] | None = None,
 ) -> ScenarioResult:
     """Climbing manoeuvre of §5.4 (Figs 5.1–5.8) end to end.
 
@@ -286,7 +286,9 @@ def quadrotor_contours(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResul
         e2 = np.zeros_like(e1)
         for i, v2 in enumerate(g):
             for j, v1 in enumerate(g):
-                kw = {"beta": (v1, v2)} if kind == "beta" else {"alpha": (v1, v2), "beta": (0, 0)}
+                kw: dict[str, tuple[float, ...]] = (
+                    {"beta": (v1, v2)} if kind == "beta" else {"alpha": (v1, v2), "beta": (0, 0)}
+                )
                 if kind == "beta":
                     kw["alpha"] = a0
                 m = quadrotor_climb(out_dir, point, **kw).metrics
@@ -361,10 +363,10 @@ def quadrotor_contours(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResul
             ),
         )
         for name, kind, key, title in figs:
-            g = np.asarray(maps[kind]["grid_m_s"])
+            grid = np.asarray(maps[kind]["grid_m_s"], dtype=float)
             z = np.asarray(maps[kind][key])
             contour_png(
-                g, g, z, f"{kind}_1 [m/s]", f"{kind}_2 [m/s]", title, out_dir / f"{name}.png"
+                grid, grid, z, f"{kind}_1 [m/s]", f"{kind}_2 [m/s]", title, out_dir / f"{name}.png"
             )
         (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     return result(metrics, table, out_dir)

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple, Protocol
+from typing import Any, NamedTuple
 
 __all__ = [
     "SCENARIOS",
@@ -91,14 +91,6 @@ class ScenarioResult:
     out_dir: str
 
 
-class ScenarioRun(Protocol):
-    """The signature of a scenario function."""
-
-    def __call__(
-        self, out_dir: Path, options: ScenarioOptions, /, **extra: Any
-    ) -> ScenarioResult: ...
-
-
 @dataclass(frozen=True)
 class ExtraOption:
     """An option only one scenario takes (offered by ``wnc sim <scenario>``).
@@ -134,7 +126,7 @@ class Scenario:
     summary : str
         One line with the thesis section and figures (help text and docs).
     run : callable
-        The scenario function (:class:`ScenarioRun`).
+        The scenario function, ``run(out_dir, options, /, **extra) -> ScenarioResult``.
     extras : tuple of ExtraOption
         Its own options.
     radio_options : bool
@@ -148,7 +140,7 @@ class Scenario:
     name: str
     plant: str
     summary: str
-    run: ScenarioRun
+    run: Callable[..., ScenarioResult]
     extras: tuple[ExtraOption, ...] = ()
     radio_options: bool = True
     board: bool = False

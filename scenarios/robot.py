@@ -86,7 +86,7 @@ def _reference_model(loop: LoopDesign, omega_dev: Callable[[float], Array], t: A
     w = np.array([omega_dev(float(tk)) for tk in t])
     out = np.zeros_like(w)
     for i in range(w.shape[1]):
-        den = np.ones(1)
+        den: NDArray[Any] = np.ones(1)
         for ti in T_all[i]:
             den = np.polymul(den, [float(ti), 1.0])
         out[:, i] = control.forced_response(control.tf([1.0], den), T=t, U=w[:, i]).outputs

@@ -123,7 +123,8 @@ class BaselinePlantNode:
         frame : bytes
             Received bytes of the command link (any chunking).
         """
-        st = None if self.peer is None else (lambda r, s: self.peer._p.sent_at.get((r, s), np.nan))
+        peer = self.peer
+        st = None if peer is None else (lambda r, s: peer._p.sent_at.get((r, s), np.nan))
         self._p.receive(frame, st)
 
     def sensors_in(self, values: list[float] | tuple[float, ...]) -> None:
@@ -227,7 +228,8 @@ class BaselineGround:
         frame : bytes
             Received bytes of the measured-value link (any chunking).
         """
-        st = None if self.peer is None else (lambda r, s: self.peer._p.sent_at.get((r, s), np.nan))
+        peer = self.peer
+        st = None if peer is None else (lambda r, s: peer._p.sent_at.get((r, s), np.nan))
         self._p.receive(frame, st)
 
     def advance(self, t_s: float) -> NodeOutput:

@@ -206,6 +206,8 @@ def run_loop(
         return omega_fn(t - t_rel)
 
     safe = np.array([c.safe for c in cfg.commands])
+    pnode: Any  # a PlantSideNode (emulated, board, ZOH or baseline)
+    gnode: Any  # the ground node (C core) or the baseline's ground end
     if scheme and zoh:
         from emulator.cosim.zoh_node import ZohPlantNode
         from ground.protocol.core import Mode
@@ -216,8 +218,8 @@ def run_loop(
         from emulator.node.emulated import EmulatedNode
 
         factory = node_factory if node_factory is not None else EmulatedNode
-        pnode: Any = factory(cfg, t0)
-        gnode: Any = GroundNode(cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0)
+        pnode = factory(cfg, t0)
+        gnode = GroundNode(cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0)
     else:
         from emulator.cosim.baseline import BaselineGround, BaselinePlantNode
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -70,7 +70,7 @@ def write_run(
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     npz = out_dir / "trace.npz"
-    np.savez_compressed(npz, **arrays)
+    np.savez_compressed(npz, **cast(dict[str, Any], arrays))  # numpy's stub: **kwds as bool
     csv_path = out_dir / "trace.csv"
     names = list(csv_columns)
     cols = [np.asarray(csv_columns[n]) for n in names]

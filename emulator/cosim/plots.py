@@ -7,7 +7,7 @@ as a dotted line (Figs 3.5–3.7, 5.4–5.5).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -108,7 +108,9 @@ def write_figures(figures: Sequence[Figure], out_dir: Path) -> list[Path]:
     return paths
 
 
-def delay_histogram_png(delays: dict[str, Sequence[float]], path: Path, title: str) -> Path:
+def delay_histogram_png(
+    delays: Mapping[str, Sequence[float] | NDArray[Any]], path: Path, title: str
+) -> Path:
     """Histogram of measured delays (ms), one series per key.
 
     Parameters

@@ -55,6 +55,7 @@ import math
 from collections import deque
 from collections.abc import Sequence
 from heapq import heappop, heappush
+from typing import cast
 
 import numpy as np
 
@@ -217,7 +218,12 @@ class RadioNetwork:
             raise RuntimeError("nodes must be added before the network starts")
         if name in self._by_name:
             raise ValueError(f"duplicate node name {name!r}")
-        pos = (float(position_m), 0.0) if np.isscalar(position_m) else tuple(position_m)
+        scalar = np.isscalar(position_m)
+        pos = (
+            (float(cast(float, position_m)), 0.0)
+            if scalar
+            else tuple(cast(Sequence[float], position_m))
+        )
         if len(pos) != 2:
             raise ValueError("position_m must be a float or an (x, y) pair")
         power = self.params.tx_power_dbm if tx_power_dbm is None else float(tx_power_dbm)

@@ -28,6 +28,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 __all__ = ["DATA_DIR", "DEFAULT_FILE", "RadioParams", "load_radio_params"]
 
@@ -260,7 +261,9 @@ class RadioParams:
         >>> p.replace(mac_min_be=0).mac_min_be, p.replace(mac_min_be=0) == p.truetime_compatible()
         (0, True)
         """
-        fixed = {k: int(v) if k in _INT_FIELDS else float(v) for k, v in changes.items()}
+        fixed: dict[str, Any] = {
+            k: int(v) if k in _INT_FIELDS else float(v) for k, v in changes.items()
+        }
         return dataclasses.replace(self, **fixed)
 
     def truetime_compatible(self) -> RadioParams:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -113,7 +113,7 @@ def design(
     if check is not None:
         from ground.controller.runtime import step_check
 
-        res = step_check(cf, check)
+        res: dict[str, Any] = step_check(cf, check)
         summary.update({f"runtime_{k}": v for k, v in res.items()})
         cf.achieved.update({f"runtime_{k}": v for k, v in res.items()})
     if check_plant is not None:

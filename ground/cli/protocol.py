@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from enum import StrEnum
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -22,7 +22,7 @@ class _ModeName(StrEnum):
     zoh = "zoh"
 
 
-def _core():  # type: ignore[no-untyped-def]
+def _core():
     try:
         from ground.protocol import core
     except ImportError as exc:
@@ -130,7 +130,7 @@ def vectors(
         if not (c_hex == py_hex == v["hex"] and decoded == [frame]):
             bad.append(i)
     rejected = [not core.decode_frames(bytes.fromhex(r["hex"])) for r in doc.get("rejects", [])]
-    result = {
+    result: dict[str, Any] = {
         "file": str(file),
         "frames": len(doc["frames"]),
         "mismatched": bad,

@@ -43,7 +43,7 @@ def fig3_3(
 
     max_diff = [0.0]
 
-    def evaluator(scheme, samples, period_ticks, grid_ticks, first_index):  # type: ignore[no-untyped-def]
+    def evaluator(scheme, samples, period_ticks, grid_ticks, first_index):
         c_out = reconstruct_c(scheme, samples, period_ticks, grid_ticks, first_index)
         ref = reconstruct(scheme, samples, period_ticks, grid_ticks, first_index)
         max_diff[0] = max(max_diff[0], float(np.max(np.abs(c_out - ref))))

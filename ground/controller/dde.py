@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -222,7 +223,7 @@ class RetardedDDE:
             row = _barycentric_row(theta_nodes, -d.theta_s)
             first += np.kron(row[None, :], d.A)
         G[:n, :] = first
-        return G
+        return cast(Array, G)
 
     # ------------------------------------------------------------------ roots
     def newton_polish(
@@ -273,8 +274,8 @@ class RetardedDDE:
             except np.linalg.LinAlgError:
                 return s, v, False
             v = v + step[:n]
-            s = s + step[n]
-            step_size = abs(step[n])
+            s = s + complex(step[n])
+            step_size = float(abs(step[n]))
             if not np.isfinite(s) or abs(s.real * self.tau_max_s) > _EXP_LIMIT:
                 return s, v, False  # diverged (e^{−sθ} would overflow)
             if step_size <= NEWTON_RTOL * (1.0 + abs(s)):
@@ -307,7 +308,7 @@ class RetardedDDE:
         lam = np.linalg.eigvals(G)
         lam = lam[np.lexsort((-lam.imag, -lam.real))]
         if self.tau_max_s == 0.0 or not polish:
-            return lam[:n_roots]
+            return cast(CArray, lam[:n_roots])
         roots: list[complex] = []
         # Polish a few more candidates than requested: spurious discretization eigenvalues
         # (far left) do not converge and duplicates are merged.
@@ -323,7 +324,7 @@ class RetardedDDE:
         if not roots:
             # No estimate polished (extreme scaling, e.g. huge gains with a tiny delay): return
             # the discretization's eigenvalues unpolished rather than nothing.
-            return lam[:n_roots]
+            return cast(CArray, lam[:n_roots])
         out = np.array(roots, dtype=complex)
         order = np.lexsort((-out.imag, -out.real))
         return out[order][:n_roots]

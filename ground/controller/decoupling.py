@@ -48,7 +48,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 import scipy.linalg
@@ -218,13 +218,13 @@ def lag_shape(T_s: Sequence[float], equation: str = "4.12") -> HShape:
     T = [float(t) for t in T_s]
     if not T or min(T) <= 0:
         raise ValueError("lag time constants must be positive")
-    den = np.ones(1)
+    den: NDArray[Any] = np.ones(1)
     for t in T:
         den = np.polymul(den, [t, 1.0])
     return HShape(np.ones(1), den, equation, {"T_s": T})
 
 
-def crane_shape(zeta_s: Sequence[float], alpha: Sequence[float]) -> HShape:
+def crane_shape(zeta_s: Sequence[float], alpha: Sequence[float] | Array) -> HShape:
     """``h_i = z_u (1 + Σ_j α_j s^j) / Π_j (ζ_j s + 1)`` — eq. 3.16.
 
     Parameters
@@ -237,7 +237,7 @@ def crane_shape(zeta_s: Sequence[float], alpha: Sequence[float]) -> HShape:
     z = [float(t) for t in zeta_s]
     if not z or min(z) <= 0:
         raise ValueError("zeta must be positive")
-    den = np.ones(1)
+    den: NDArray[Any] = np.ones(1)
     for t in z:
         den = np.polymul(den, [t, 1.0])
     num = np.concatenate([np.asarray(alpha, dtype=float)[::-1], [1.0]])
@@ -308,7 +308,7 @@ def relative_degree_structure(
     r = np.zeros(C.shape[0], dtype=int)
     dstar = np.zeros((C.shape[0], B.shape[1]))
     cstar = np.zeros((C.shape[0], n))
-    na = max(np.linalg.norm(A, 2), 1.0)
+    na = max(float(np.linalg.norm(A, 2)), 1.0)
     nb = np.linalg.norm(B, 2)
     for i in range(C.shape[0]):
         row = C[i].copy()
@@ -443,7 +443,8 @@ class DecouplingDesign:
 
     def poles(self) -> NDArray[np.complex128]:
         """Poles of the precompensator's rational parts (eigenvalues of ``A_w``)."""
-        return np.linalg.eigvals(self.A_w) if self.A_w.size else np.zeros(0, complex)
+        poles = np.linalg.eigvals(self.A_w) if self.A_w.size else np.zeros(0, complex)
+        return cast(NDArray[np.complex128], poles)
 
     def parts(self) -> dict[Exponents, control.StateSpace]:
         """``G = Σ_k z^k G_k(s)`` with each ``G_k`` a python-control state-space system."""
@@ -680,7 +681,7 @@ def _loop_solve(plant: DelayedPlant, K: Array, omega: Array, rhs: Array) -> CArr
     tau = np.asarray(plant.basis_s)
     zl = np.exp(-1j * omega * float(np.dot(np.add(plant.exp_u, plant.exp_psi), tau)))
     n = plant.A.shape[0]
-    out = []
+    out: list[CArray] = []
     for wk, z in zip(omega, zl, strict=True):
         M = 1j * wk * np.eye(n) - plant.A - z * plant.B @ K @ plant.L
         out.append(np.linalg.solve(M, rhs if rhs.ndim == 2 else rhs[len(out)]))
@@ -810,7 +811,12 @@ def precompensator_delay_rational(
     kz = tuple(a + b for a, b in zip(plant.exp_u, plant.exp_psi, strict=True))
     LB = DelayRationalMatrix.from_state_space(A, B, K @ L, None, basis, kz)  # z K L Φ B
     HB = DelayRationalMatrix.from_state_space(A, B, C, None, basis, plant.exp_u)
-    Hhat = HB if m == p else stack_rows([HB, DelayRationalMatrix.constant(completion, basis)])
+    if m == p:
+        Hhat = HB
+    elif completion is None:
+        raise ValueError(f"{m} inputs, {p} outputs: completion rows are needed (eq. 4.11)")
+    else:
+        Hhat = stack_rows([HB, DelayRationalMatrix.constant(completion, basis)])
     h = [DelayRationalMatrix.scalar({plant.exp_u: sh.num}, sh.den, basis) for sh in shapes]
     H = DelayRationalMatrix.diag(h)
     if m > p:

@@ -32,6 +32,7 @@ unless ``arg μ ≈ 0``, which is the delay-free instability the Hurwitz test ca
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -116,7 +117,7 @@ def _eigvals_small(M: CArray) -> CArray:
         det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
         root = np.sqrt(half_tr * half_tr - det)
         return np.stack([half_tr + root, half_tr - root], axis=-1)
-    return np.linalg.eigvals(M)
+    return cast(CArray, np.linalg.eigvals(M))
 
 
 class DelayedStateFeedback:

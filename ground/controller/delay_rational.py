@@ -37,7 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -49,6 +49,17 @@ __all__ = ["DelayRationalEntry", "DelayRationalMatrix", "Exponents", "stack_rows
 
 Exponents = tuple[int, ...]
 Array = NDArray[np.float64]
+
+
+def _padd(a: Any, b: Any) -> Array:
+    """``np.polyadd`` typed (numpy's stub says ``floating``; the coefficients are float64)."""
+    return cast(Array, np.polyadd(a, b))
+
+
+def _pmul(a: Any, b: Any) -> Array:
+    """``np.polymul`` typed (as :func:`_padd`)."""
+    return cast(Array, np.polymul(a, b))
+
 
 #: Relative size below which a coefficient is treated as zero by :meth:`simplify`.
 DEFAULT_ZERO_TOL = 1e-10
@@ -89,7 +100,7 @@ class DelayRationalEntry:
 
     @staticmethod
     def make(
-        terms: Mapping[Sequence[int], ArrayLike], den: ArrayLike = (1.0,)
+        terms: Mapping[tuple[int, ...], ArrayLike], den: ArrayLike = (1.0,)
     ) -> DelayRationalEntry:
         """Build an entry from plain sequences, dropping zero numerators."""
         d = _poly(den)
@@ -100,7 +111,7 @@ class DelayRationalEntry:
             p = _poly(n)
             key = tuple(int(v) for v in k)
             if key in out:
-                p = np.polyadd(out[key], p)
+                p = _padd(out[key], p)
             if not _is_zero(p):
                 out[key] = _poly(p)
             else:
@@ -112,13 +123,13 @@ class DelayRationalEntry:
         if self.den.shape == other.den.shape and np.array_equal(self.den, other.den):
             terms = {k: v.copy() for k, v in self.terms.items()}
             for k, v in other.terms.items():
-                terms[k] = np.polyadd(terms[k], v) if k in terms else v
+                terms[k] = _padd(terms[k], v) if k in terms else v
             return DelayRationalEntry.make(terms, self.den)
-        terms = {k: np.polymul(v, other.den) for k, v in self.terms.items()}
+        terms = {k: _pmul(v, other.den) for k, v in self.terms.items()}
         for k, v in other.terms.items():
-            w = np.polymul(v, self.den)
-            terms[k] = np.polyadd(terms[k], w) if k in terms else w
-        return DelayRationalEntry.make(terms, np.polymul(self.den, other.den))
+            w = _pmul(v, self.den)
+            terms[k] = _padd(terms[k], w) if k in terms else w
+        return DelayRationalEntry.make(terms, _pmul(self.den, other.den))
 
     def __neg__(self) -> DelayRationalEntry:
         return DelayRationalEntry({k: -v for k, v in self.terms.items()}, self.den)
@@ -132,9 +143,9 @@ class DelayRationalEntry:
         for k1, v1 in self.terms.items():
             for k2, v2 in other.terms.items():
                 k = tuple(a + b for a, b in zip(k1, k2, strict=True))
-                w = np.polymul(v1, v2)
-                terms[k] = np.polyadd(terms[k], w) if k in terms else w
-        return DelayRationalEntry.make(terms, np.polymul(self.den, other.den))
+                w = _pmul(v1, v2)
+                terms[k] = _padd(terms[k], w) if k in terms else w
+        return DelayRationalEntry.make(terms, _pmul(self.den, other.den))
 
     def is_zero(self) -> bool:
         """True if no term is left."""
@@ -233,7 +244,7 @@ class DelayRationalEntry:
         return DelayRationalEntry.make({k: v / lead for k, v in terms.items()}, den / lead)
 
 
-def _root_clusters(roots: NDArray[np.complex128]) -> list[tuple[complex, int]]:
+def _root_clusters(roots: NDArray[np.inexact[Any]]) -> list[tuple[complex, int]]:
     """Group roots closer than ``1e-2·max(1,|r|)``: a multiple root comes out of ``np.roots``
     as a cluster (a real one often as complex pairs) whose centroid is accurate. Returns
     ``(centroid, size)`` for real clusters and for complex clusters in the upper half plane
@@ -313,7 +324,7 @@ def _cancel_common_roots(
             for k in range(mult, 0, -1):
                 factor = np.ones(1)
                 for _ in range(k):
-                    factor = np.polymul(factor, base)
+                    factor = _pmul(factor, base)
                 if any(_degree(n) < factor.size - 1 for n in terms.values()):
                     continue
                 new_den = _poly(np.polydiv(den, factor)[0])
@@ -349,7 +360,7 @@ class DelayRationalMatrix:
     # -- constructors ------------------------------------------------------------------------
     @classmethod
     def scalar(
-        cls, terms: Mapping[Sequence[int], ArrayLike], den: ArrayLike, basis_s: Sequence[float]
+        cls, terms: Mapping[tuple[int, ...], ArrayLike], den: ArrayLike, basis_s: Sequence[float]
     ) -> DelayRationalMatrix:
         """A ``1 × 1`` matrix ``Σ_k z^k n_k / d``."""
         return cls([[DelayRationalEntry.make(terms, den)]], basis_s)
@@ -418,7 +429,7 @@ class DelayRationalMatrix:
             row = []
             for j in range(B.shape[1]):
                 num = np.polysub(a, np.poly(A + np.outer(B[:, j], C[i]))) if A.size else np.zeros(1)
-                num = np.polyadd(num, D[i, j] * a)
+                num = _padd(num, D[i, j] * a)
                 row.append(DelayRationalEntry.make({k: num}, a))
             rows.append(row)
         return cls(rows, basis_s)

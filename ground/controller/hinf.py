@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -94,7 +94,7 @@ def gain(values: NDArray[np.complex128], measure: Measure = "sigma") -> Array:
     ndarray, shape (...)
     """
     if measure == "sigma":
-        return np.linalg.svd(values, compute_uv=False)[..., 0]
+        return cast(Array, np.linalg.svd(values, compute_uv=False)[..., 0])
     if measure == "elementwise":
         return np.abs(values).max(axis=(-2, -1))
     raise ValueError(f"unknown measure {measure!r}")
@@ -154,7 +154,7 @@ def hinf_norm(
     peaks = np.flatnonzero(is_peak)
     peaks = peaks[np.argsort(values[peaks])[::-1][:n_peaks]]
     best, best_w = float(values.max()), float(grid[int(values.argmax())])
-    for i in peaks:
+    for i in map(int, peaks):
         lo = grid[max(i - 1, 0)]
         hi = grid[min(i + 1, grid.size - 1)]
         w, v, k = _golden_max(g, float(lo), float(hi), rtol * (grid[i] + grid[1]))

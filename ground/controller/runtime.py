@@ -104,7 +104,7 @@ class RuntimeController:
         K: ArrayLike,
         A_w: ArrayLike,
         B_w: ArrayLike,
-        outputs: Mapping[Sequence[int], tuple[ArrayLike, ArrayLike]],
+        outputs: Mapping[tuple[int, ...], tuple[ArrayLike, ArrayLike]],
         basis_s: Sequence[float],
         dt_s: float,
     ) -> None:

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,11 +35,30 @@ from ground.node.interface import NodeOutput
 from ground.protocol.core import MAX_FRAME_LEN, LinkConfig, Mode, WncError, ffi, lib
 from ground.protocol.node_config import NodeConfig
 
-__all__ = ["GroundLog", "GroundNode", "link_configs"]
+__all__ = ["Controller", "GroundLog", "GroundNode", "link_configs"]
 
 Array = NDArray[np.float64]
 
 _TICK_MOD = 1 << 32
+
+
+class Controller(Protocol):
+    """What the ground node runs every tick (e.g.
+    :class:`~ground.controller.runtime.RuntimeController`)."""
+
+    def step(self, psi_dev: Array, omega: Array) -> Array:
+        """One tick: command deviation ``Δu`` from ``ψ − ψ̄`` and the external command ``ω``.
+
+        Parameters
+        ----------
+        psi_dev : ndarray
+            Reconstructed measured signals minus the operating point.
+        omega : ndarray
+            External command (deviation).
+        """
+        ...
+
+
 _COMPLETE = int(lib.WNC_RX_FLAG_COMPLETE)
 
 
@@ -133,7 +152,7 @@ class GroundNode:
     def __init__(
         self,
         cfg: NodeConfig,
-        controller: object,
+        controller: Controller,
         psi_bar: ArrayLike,
         u_bar: ArrayLike,
         omega_fn: Callable[[float], ArrayLike],

@@ -132,14 +132,14 @@ def fig33_rows(
     """
     n_grid = round(horizon_s / grid_s)
     grid_ticks = np.arange(n_grid + 1, dtype=np.int64)
-    t_s = grid_ticks * grid_s
+    t_s = np.asarray(grid_ticks * grid_s, dtype=np.float64)
     rows: list[dict[str, float]] = []
     for period_s in periods_s:
         m = _period_ticks(period_s, grid_s)
         # Samples from three periods before t = 0 (the DQI looks back two) to the last grid point.
         first_index = -3
         k = np.arange(first_index, n_grid // m + 1, dtype=np.int64)
-        samples = test_signal(k * m * grid_s)
+        samples = test_signal(np.asarray(k * m * grid_s, dtype=np.float64))
         row: dict[str, float] = {"T_s": float(period_s)}
         for scheme in Scheme:
             approx = evaluator(scheme, samples, m, grid_ticks, first_index)

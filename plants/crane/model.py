@@ -18,6 +18,7 @@ deviation from ``ωt + q1,0``.  :attr:`OperatingPoint.x` holds the state at ``t 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -139,7 +140,7 @@ class Crane:
         xib = np.broadcast_to(_batch(xi, 3)[0], (xb.shape[0], 3))
         rhs = gen.forcing(xb, wb, xib, self._p)
         xdot = np.linalg.solve(gen.mass_matrix(xb, self._p), rhs[..., None])[..., 0]
-        return xdot[0] if single else xdot
+        return cast(Array, xdot[0] if single else xdot)
 
     def outputs(self, x: Array) -> Array:
         """Performance outputs ``y = r(x)`` (§3.2.1): payload yaw rate, radius, height.
@@ -199,11 +200,12 @@ class Crane:
         E = gen.mass_matrix(xb, self._p)
         xdot = np.linalg.solve(E, gen.forcing(xb, wb, xib, self._p)[..., None])[..., 0]
         dfdx = gen.forcing_jacobian_x(xb, wb, xib, self._p)
-        dE_xdot = gen.mass_matrix_directional(xb, xdot, self._p)
+        dE_xdot = gen.mass_matrix_directional(xb, cast(Array, xdot), self._p)
         A = np.linalg.solve(E, dfdx - dE_xdot)
         B = np.linalg.solve(E, gen.forcing_jacobian_w(xb, wb, xib, self._p))
         Q = np.linalg.solve(E, gen.forcing_jacobian_xi(xb, wb, xib, self._p))
-        return (A[0], B[0], Q[0]) if single else (A, B, Q)
+        out = (A[0], B[0], Q[0]) if single else (A, B, Q)
+        return cast(tuple[Array, Array, Array], out)
 
     # -- operating point -----------------------------------------------------------------
     def trim(
