@@ -236,11 +236,6 @@ class BenchAssembler:
         self.released = 0
         """The board's release counter, unwrapped from its STATUS frames."""
 
-    @property
-    def offset_s(self) -> float | None:
-        """Current estimate of ``t_host − tick / tick_hz`` (None before the first report)."""
-        return self._offset_s
-
     def _unwrap(self, tick: int) -> int:
         # The board's 32-bit tick counter wraps (every 4.8 h at 250 kHz): extend it.
         if self._last_tick < 0:

@@ -99,20 +99,24 @@ def decode(
 @app.command()
 def vectors(
     path: Annotated[
-        str, typer.Option("--path", help="Vector file (default tests/vectors/frames.json).")
-    ] = "",
+        str,
+        typer.Option(
+            "--path", help="Vector file to check (the repository's: tests/vectors/frames.json)."
+        ),
+    ],
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Check the shared frame vectors: C encoding == stored bytes == pymavlink; C decodes them.
+    """Check a file of frame vectors: C encoding == stored bytes == pymavlink; C decodes them.
 
-    Exit code 1 if any vector disagrees.
+    Exit code 1 if any vector disagrees. The file is the caller's (the product reads no test
+    data): the repository's vectors are ``tests/vectors/frames.json``.
     """
     from pathlib import Path
 
     core = _core()
     from ground.protocol import mavlink_dialect
 
-    file = Path(path) if path else Path(__file__).resolve().parents[2] / "tests/vectors/frames.json"
+    file = Path(path)
     try:
         doc = json.loads(file.read_text())
         mavlink_dialect.dialect()

@@ -189,12 +189,6 @@ class HShape:
         """``deg den − deg num``."""
         return int(np.trim_zeros(self.den, "f").size - np.trim_zeros(self.num, "f").size)
 
-    def transfer_function(self) -> control.TransferFunction:
-        """``h̃_i`` as a python-control transfer function."""
-        import control
-
-        return control.tf(self.num, self.den)
-
     def to_json(self) -> dict[str, Any]:
         """Plain-JSON description."""
         return {

@@ -264,20 +264,6 @@ def _root_clusters(roots: NDArray[np.inexact[Any]]) -> list[tuple[complex, int]]
     return sorted(out, key=lambda t: -t[1])
 
 
-def _frequency_scale(den: Array) -> float:
-    """Typical root magnitude ``|d_0/d_N|^{1/N}`` of ``den`` (1 if undefined)."""
-    d = _poly(den)
-    nz = np.flatnonzero(d)
-    if d.size < 2 or nz.size == 0:
-        return 1.0
-    last = d[nz[-1]]
-    order = d.size - 1 - nz[-1]  # power of the lowest non-zero coefficient
-    deg = d.size - 1 - order
-    if deg <= 0:
-        return 1.0
-    return float(abs(last / d[0]) ** (1.0 / deg))
-
-
 def _scaled_abs(p: Array, sigma: float) -> Array:
     """``|p_k| σ^k`` (coefficient of ``s^k``): coefficients of ``p(σ t)``, comparable in size."""
     powers = np.arange(p.size - 1, -1, -1, dtype=float)
@@ -387,21 +373,6 @@ class DelayRationalMatrix:
         zero = DelayRationalEntry({}, np.ones(1))
         rows = [[items[i].entries[0][0] if i == j else zero for j in range(n)] for i in range(n)]
         return cls(rows, basis)
-
-    @classmethod
-    def from_transfer_function(
-        cls,
-        tf: control.TransferFunction,
-        basis_s: Sequence[float],
-        exponents: Sequence[int] | None = None,
-    ) -> DelayRationalMatrix:
-        """Wrap a (MIMO) python-control transfer function as the part of delay power ``z^k``."""
-        k = tuple(exponents) if exponents is not None else (0,) * len(basis_s)
-        rows = [
-            [DelayRationalEntry.make({k: tf.num[i][j]}, tf.den[i][j]) for j in range(tf.ninputs)]
-            for i in range(tf.noutputs)
-        ]
-        return cls(rows, basis_s)
 
     @classmethod
     def from_state_space(

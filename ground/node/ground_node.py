@@ -16,23 +16,33 @@ first one ``T_sub`` after power-up (as the plant-side board). At each tick ``now
 4. ``wnc_tx_tick(now, u)``: the transmitter samples ``u`` at its cycle start and emits the due
    frame of the command link.
 
-All protocol work is the C core through :mod:`ground.protocol.core`; nothing is re-implemented.
-The per-tick calls go to the core's functions (``ground.protocol.core.lib``) on structs and
-buffers allocated once here: the wrapper classes build a Python object per call (a released
-vector, a numpy copy of the reconstruction), which cost as much as the C work at 200 ticks/s.
+All protocol work is the C core through :mod:`ground.protocol.core`, its one Python API;
+nothing is re-implemented. The per-tick calls use its in-place methods
+(:meth:`~ground.protocol.core.Receiver.tick_in_place`,
+:meth:`~ground.protocol.core.Reconstructor.push_released`,
+:meth:`~ground.protocol.core.Reconstructor.eval_in_place`), which build no Python object per
+call (a released vector, a numpy copy of the reconstruction would cost as much as the C work at
+200 ticks/s).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ground.node.interface import NodeOutput
-from ground.protocol.core import MAX_FRAME_LEN, LinkConfig, Mode, WncError, ffi, lib
+from ground.protocol.core import (
+    RX_FLAG_COMPLETE,
+    LinkConfig,
+    Mode,
+    Receiver,
+    Reconstructor,
+    Transmitter,
+)
 from ground.protocol.node_config import NodeConfig
 
 __all__ = ["Controller", "GroundLog", "GroundNode", "link_configs"]
@@ -57,19 +67,6 @@ class Controller(Protocol):
             External command (deviation).
         """
         ...
-
-
-_COMPLETE = int(lib.WNC_RX_FLAG_COMPLETE)
-
-
-def _check(func: str, rc: int) -> int:
-    if rc < 0:
-        raise WncError(func, rc)
-    return rc
-
-
-def _fields(struct: Any) -> dict[str, int]:
-    return {name: int(getattr(struct, name)) for name, _ in ffi.typeof(struct).fields}
 
 
 def link_configs(cfg: NodeConfig) -> tuple[LinkConfig, LinkConfig]:
@@ -167,25 +164,12 @@ class GroundNode:
         self._sub_s = cfg.sub_s
         self._tick_hz = cfg.tick_hz
         self._k = 1  # index of the next tick
-        n_psi, n_u = len(cfg.measured), len(cfg.commands)
-        self._n_u = n_u
-        self._rx = ffi.new("wnc_rx_t *")
+        n_psi = len(cfg.measured)
         guard = round(cfg.guard_s * cfg.tick_hz)
-        _check("wnc_rx_init", lib.wnc_rx_init(self._rx, self.up_cfg.cdata(), guard))
-        self._rx_out = ffi.new("wnc_rx_out_t *")
-        self._recon = ffi.new("wnc_recon_t *")
-        cycle = self.up_cfg.cycle_ticks
-        _check("wnc_recon_init", lib.wnc_recon_init(self._recon, n_psi, cycle))
-        # the reconstruction is written straight into a numpy float32 vector
-        self._psi32 = np.zeros(n_psi, dtype=np.float32)
-        self._psi32_c = ffi.from_buffer("float[]", self._psi32, require_writable=True)
-        self._tx = ffi.new("wnc_tx_t *")
-        _check("wnc_tx_init", lib.wnc_tx_init(self._tx, self.down_cfg.cdata(), 0, 0))
-        self._tx_buf = ffi.new("uint8_t[]", MAX_FRAME_LEN)
-        self._tx_len = ffi.new("size_t *")
-        self._sample = ffi.new("float[]", n_u)
+        self._rx = Receiver(self.up_cfg, guard)
+        self._recon = Reconstructor(n_psi, self.up_cfg.cycle_ticks)
+        self._tx = Transmitter(self.down_cfg, 0, 0)
         self._mode = mode
-        self._mode_c = int(mode)
         self._need = {Mode.ZOH: 1, Mode.FOH: 2, Mode.LIN_DELAYED: 2, Mode.DQI: 3}[mode]
         self._pushed = 0
         self._ctrl = controller
@@ -249,8 +233,7 @@ class GroundNode:
         WncError
             If the C receiver rejects the call (not for bad frames, which it counts).
         """
-        rc = lib.wnc_rx_push_bytes(self._rx, self.ticks(self._t), frame, len(frame))
-        _check("wnc_rx_push_bytes", rc)
+        self._rx.push_bytes(self.ticks(self._t), frame)
 
     def advance(self, t_s: float) -> NodeOutput:
         """Run the ticks due up to ``t_s``; return the command frames sent meanwhile.
@@ -282,18 +265,17 @@ class GroundNode:
 
     def _tick(self, t: float) -> bytes | None:
         now = round((t - self._t0) * self._tick_hz) % _TICK_MOD  # = self.ticks(t)
-        out = self._rx_out
-        if _check("wnc_rx_tick", lib.wnc_rx_tick(self._rx, now, out)) == 1:
-            flags = out.flags
-            self.log.releases.append((t, out.cycle, out.t_release, flags))
-            if flags & _COMPLETE:
-                _check("wnc_recon_push", lib.wnc_recon_push(self._recon, out.t_release, out.value))
+        released = self._rx.tick_in_place(now)
+        if released is not None:
+            cycle, t_release, flags = released
+            self.log.releases.append((t, cycle, t_release, flags))
+            if flags & RX_FLAG_COMPLETE:
+                self._recon.push_released(self._rx)
                 self._pushed += 1
         stale = True
         if self._pushed >= self._need:
-            rc = lib.wnc_recon_eval(self._recon, self._mode_c, now, self._psi32_c)
-            stale = _check("wnc_recon_eval", rc) == 1
-            psi_r = self._psi32.astype(float)
+            stale = self._recon.eval_in_place(self._mode, now)
+            psi_r = self._recon.values.astype(float)
         else:
             psi_r = self._psi_bar
         omega = np.asarray(self._omega_fn(t), dtype=float)
@@ -305,13 +287,9 @@ class GroundNode:
             log.stale.append(stale)
             log.u.append(u)
             log.omega.append(omega)
-        self._sample[0 : self._n_u] = u.tolist()  # float64 -> float, as the wrapper did
-        rc = lib.wnc_tx_tick(self._tx, now, self._sample, self._tx_buf, MAX_FRAME_LEN, self._tx_len)
-        if _check("wnc_tx_tick", rc) == 1:
-            return ffi.buffer(self._tx_buf, self._tx_len[0])[:]
-        return None
+        return self._tx.tick(now, u)
 
     def counters(self) -> dict[str, int]:
         """Receiver counters of the measured-signal link (``wnc_rx``) and decoder rejections."""
-        dec = {f"dec_{k}": v for k, v in _fields(self._rx.dec.cnt).items()}
-        return {**_fields(self._rx.cnt), **dec}
+        dec = {f"dec_{k}": v for k, v in self._rx.decoder_counters.items()}
+        return {**self._rx.counters, **dec}

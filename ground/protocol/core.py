@@ -52,6 +52,8 @@ __all__ = [
 MAX_SIGNALS: int = int(lib.WNC_MAX_SIGNALS)
 #: ``WNC_FRAME_MAX_LEN``: longest frame the encoder writes.
 MAX_FRAME_LEN: int = int(lib.WNC_FRAME_MAX_LEN)
+#: ``WNC_RX_FLAG_COMPLETE``: the released vector holds all n_s values of its cycle.
+RX_FLAG_COMPLETE: int = int(lib.WNC_RX_FLAG_COMPLETE)
 
 _STATUS_NAMES = {
     int(value): name for name, value in ffi.typeof("enum wnc_status").relements.items()
@@ -350,13 +352,12 @@ class Transmitter:
         bytes or None
             The frame emitted by this call.
         """
-        for i in range(self.cfg.n_signals):
-            self._sample[i] = float(sample[i])
-        rc = _check(
-            "wnc_tx_tick",
-            lib.wnc_tx_tick(self._tx, now, self._sample, self._buf, MAX_FRAME_LEN, self._len),
-        )
-        return bytes(ffi.buffer(self._buf, self._len[0])) if rc == 1 else None
+        n = self.cfg.n_signals
+        self._sample[0:n] = [float(v) for v in sample[:n]]  # double -> C float, one slice copy
+        rc = lib.wnc_tx_tick(self._tx, now, self._sample, self._buf, MAX_FRAME_LEN, self._len)
+        if _check("wnc_tx_tick", rc) == 1:
+            return ffi.buffer(self._buf, self._len[0])[:]
+        return None
 
     @property
     def next_due(self) -> int:
@@ -471,6 +472,26 @@ class Receiver:
             values=tuple(float(o.value[i]) for i in range(self.cfg.n_signals)),
         )
 
+    def tick_in_place(self, now: int) -> tuple[int, int, int] | None:
+        """:meth:`tick` without building a :class:`Released` (the per-tick path of a node).
+
+        The released values stay in the receiver, for :meth:`Reconstructor.push_released`.
+
+        Parameters
+        ----------
+        now : int
+            Current instant [receiver ticks]; call at every tick.
+
+        Returns
+        -------
+        (cycle, t_release, flags) or None
+            As the fields of :class:`Released`; None if nothing was released.
+        """
+        o = self._out
+        if _check("wnc_rx_tick", lib.wnc_rx_tick(self._rx, now, o)) != 1:
+            return None
+        return o.cycle, o.t_release, o.flags
+
     @property
     def next_release(self) -> int | None:
         """Scheduled release instant of the cycle being collected (None until locked)."""
@@ -505,6 +526,9 @@ class Reconstructor:
         _check("wnc_recon_init", lib.wnc_recon_init(self._r, n_signals, period_ticks))
         self._vec = ffi.new("float[]", MAX_SIGNALS)
         self._out = ffi.new("float[]", MAX_SIGNALS)
+        #: Output of :meth:`eval_in_place` (float32, written by the C core, no copy).
+        self.values = np.zeros(n_signals, dtype=np.float32)
+        self._values_c = ffi.from_buffer("float[]", self.values, require_writable=True)
 
     def push(self, t_k: int, vec: NDArray[Any] | list[float] | tuple[float, ...]) -> None:
         """Push the sample vector taken (released) at ``t_k``.
@@ -519,6 +543,40 @@ class Reconstructor:
         for i in range(self.n_signals):
             self._vec[i] = float(vec[i])
         _check("wnc_recon_push", lib.wnc_recon_push(self._r, t_k, self._vec))
+
+    def push_released(self, rx: Receiver) -> None:
+        """Push the vector ``rx`` released last (:meth:`Receiver.tick_in_place`), without a copy.
+
+        Parameters
+        ----------
+        rx : Receiver
+            A receiver of ``n_signals`` values whose last tick released a complete vector.
+        """
+        out = rx._out
+        _check("wnc_recon_push", lib.wnc_recon_push(self._r, out.t_release, out.value))
+
+    def eval_in_place(self, mode: Mode, t: int) -> bool:
+        """:meth:`eval` into :attr:`values` (the per-tick path of a node).
+
+        Parameters
+        ----------
+        mode : Mode
+            Scheme.
+        t : int
+            Instant [ticks].
+
+        Returns
+        -------
+        bool
+            True if ``t`` was outside the latest period (stale).
+
+        Raises
+        ------
+        WncError
+            ``WNC_E_NOTREADY`` before enough samples were pushed.
+        """
+        rc = lib.wnc_recon_eval(self._r, int(mode), t, self._values_c)
+        return _check("wnc_recon_eval", rc) == 1
 
     def eval(self, mode: Mode, t: int) -> tuple[NDArray[np.float32], bool]:
         """Evaluate the reconstruction at ``t``.

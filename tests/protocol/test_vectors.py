@@ -141,7 +141,8 @@ def test_cli_vectors_ok_and_detects_a_tampered_file(
     from ground.cli.main import app
 
     runner = CliRunner()
-    ok = runner.invoke(app, ["protocol", "vectors", "--json"])
+    committed = Path(__file__).resolve().parents[1] / "vectors" / "frames.json"
+    ok = runner.invoke(app, ["protocol", "vectors", "--json", "--path", str(committed)])
     assert ok.exit_code == 0, ok.output
     assert json.loads(ok.stdout)["ok"] is True
     tampered = json.loads(json.dumps(vectors))
