@@ -18,6 +18,7 @@ from scenarios.registry import Row, ScenarioOptions, ScenarioResult
 
 __all__ = [
     "delay_block",
+    "delay_histogram",
     "delay_rows",
     "half_step_samples",
     "linear_reference",
@@ -238,6 +239,27 @@ def delay_rows(delays: dict[str, Any], tau: tuple[float, float]) -> list[tuple[s
 def delay_block(run: LoopRun) -> tuple[dict[str, Any], dict[str, Array]]:
     """The delay reports of a run (JSON part) and their samples (arrays for ``trace.npz``)."""
     return split_samples(run.delays)
+
+
+def delay_histogram(out_dir: Path, delay_arrays: dict[str, Array], signals: str) -> None:
+    """``delays.png``: the measured end-to-end delays of both links of a run.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Output folder (exists).
+    delay_arrays : dict
+        Delay samples of :func:`delay_block` (the ``*end_to_end_s`` ones are drawn).
+    signals : str
+        What the two links carry, for the title (``"uplink psi, downlink commands"``).
+    """
+    from emulator.cosim.plots import delay_histogram_png
+
+    delay_histogram_png(
+        {k: v for k, v in delay_arrays.items() if k.endswith("end_to_end_s")},
+        out_dir / "delays.png",
+        f"Measured end-to-end delays ({signals})",
+    )
 
 
 def run_stats(run: LoopRun) -> dict[str, Any]:

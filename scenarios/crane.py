@@ -16,9 +16,10 @@ from numpy.typing import NDArray
 
 from emulator.cosim.loop import run_loop
 from emulator.cosim.output import split_samples, write_run
-from emulator.cosim.plots import Curve, Figure, delay_histogram_png, write_figures
+from emulator.cosim.plots import Curve, Figure, write_figures
 from scenarios.common import (
     delay_block,
+    delay_histogram,
     delay_rows,
     linear_reference,
     loop_kwargs,
@@ -181,11 +182,7 @@ def crane_steps(
         for name, title, yl, i in flabels:
             figs.append(Figure(name, title, yl, [Curve(t, forces[:, i], nl)]))
         write_figures(figs, out_dir)
-        delay_histogram_png(
-            {k: v for k, v in delay_arrays.items() if k.endswith("end_to_end_s")},
-            out_dir / "delays.png",
-            "Measured end-to-end delays (uplink psi, downlink commands)",
-        )
+        delay_histogram(out_dir, delay_arrays, "uplink psi, downlink commands")
         arrays = {
             "t": res.t,
             "x": res.x,

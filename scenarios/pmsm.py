@@ -625,7 +625,8 @@ def _write(
     plant: Any,
 ) -> None:
     from emulator.cosim.output import write_run
-    from emulator.cosim.plots import Curve, Figure, delay_histogram_png, write_figures
+    from emulator.cosim.plots import Curve, Figure, write_figures
+    from scenarios.common import delay_histogram
 
     out_dir.mkdir(parents=True, exist_ok=True)
     rn, rl = runs["no_load"].result, runs["random_load"].result
@@ -688,11 +689,7 @@ def _write(
         ),
     ]
     write_figures(figs, out_dir)
-    delay_histogram_png(
-        {k: v for k, v in delay_arrays.items() if k.endswith("end_to_end_s")},
-        out_dir / "delays.png",
-        "Measured end-to-end delays (uplink states, downlink voltages)",
-    )
+    delay_histogram(out_dir, delay_arrays, "uplink states, downlink voltages")
     arrays: dict[str, Array] = {"t": t, "reference": r_w, **delay_arrays}
     cols: dict[str, Array] = {"t_s": t, "r_rad_s": r_w[:, 0], "w_d_A": r_w[:, 1]}
     for k, run in runs.items():

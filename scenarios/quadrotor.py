@@ -19,9 +19,10 @@ from numpy.typing import NDArray
 
 from emulator.cosim.loop import LoopRun, run_loop
 from emulator.cosim.output import write_run
-from emulator.cosim.plots import Curve, Figure, delay_histogram_png, write_figures
+from emulator.cosim.plots import Curve, Figure, write_figures
 from scenarios.common import (
     delay_block,
+    delay_histogram,
     delay_rows,
     half_step_samples,
     linear_reference,
@@ -159,11 +160,7 @@ def quadrotor_climb(
     if opts.write:
         out_dir.mkdir(parents=True, exist_ok=True)
         _quadrotor_figures(out_dir, res, x_lin, run)
-        delay_histogram_png(
-            {k: v for k, v in delay_arrays.items() if k.endswith("end_to_end_s")},
-            out_dir / "delays.png",
-            "Measured end-to-end delays (uplink psi, downlink commands)",
-        )
+        delay_histogram(out_dir, delay_arrays, "uplink psi, downlink commands")
         arrays = {
             "t": res.t,
             "x": res.x,
