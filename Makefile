@@ -56,7 +56,7 @@ help:
 	@echo "  make bench     run the benchmarks (figures go to docs/benchmarks.md by hand)"
 	@echo "  make setup     only bootstrap: Debian packages and .venv"
 	@echo "  make doctor    check every toolchain the build uses; say what is missing and how to install it"
-	@echo "  make lint      ruff over the Python sources"
+	@echo "  make lint      ruff and mypy over the Python sources"
 
 # ---------------------------------------------------------------------------------------------
 # Bootstrap. apt runs only when a package is missing; the venv is rebuilt only when the pinned
@@ -125,7 +125,8 @@ firmware: setup $(FIRMWARE_TARGETS)
 bench: build $(BENCH_TARGETS)
 
 lint: setup
-	$(VENV)/bin/ruff check ground emulator hil tests bench
+	$(VENV)/bin/ruff check ground emulator hil plants scenarios tests bench
+	$(VENV)/bin/mypy
 
 clean:
 	rm -rf $(BUILD)

@@ -24,11 +24,12 @@ import select
 import threading
 import time
 import tty
+from typing import Any
 
 from emulator.node.emulated import EmulatedNode
-from emulator.node.interface import NodeOutput
+from ground.node.interface import NodeOutput
+from ground.protocol.node_config import BENCH_SENSOR_BASE_ID, NodeConfig, bench_database
 from hil.bench_link import StreamSplitter
-from hil.node_config import BENCH_SENSOR_BASE_ID, NodeConfig, bench_database
 
 __all__ = ["PtyBoard"]
 
@@ -53,7 +54,7 @@ class PtyBoard:
 
     Examples
     --------
-    >>> from hil.node_config import load_node_config
+    >>> from ground.protocol.node_config import load_node_config
     >>> with PtyBoard(load_node_config("quadrotor")) as board:
     ...     board.port.startswith("/dev/")
     True
@@ -81,7 +82,7 @@ class PtyBoard:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="wnc-pty-board", daemon=True)
         self._unplugged = False
-        self._bus: object | None = None
+        self._bus: Any = None  # a python-can bus with CAN (untyped here), else None
         self._can_thread: threading.Thread | None = None
         if can_channel is not None:
             import can
@@ -117,7 +118,7 @@ class PtyBoard:
             else:
                 for _, _, can_id, data in self._split.push(report):
                     msg = self._can.Message(arbitration_id=can_id, data=data, is_extended_id=False)
-                    self._bus.send(msg)  # type: ignore[attr-defined]
+                    self._bus.send(msg)
             self.counts["reports"] += 1
 
     def _can_run(self) -> None:
@@ -125,7 +126,7 @@ class PtyBoard:
         values = [0.0] * len(names)
         n_frames = (len(names) + 1) // 2
         while not self._stop.is_set():
-            msg = self._bus.recv(timeout=_POLL_S)  # type: ignore[attr-defined]
+            msg = self._bus.recv(timeout=_POLL_S)
             if msg is None:
                 continue
             k = msg.arbitration_id - BENCH_SENSOR_BASE_ID
@@ -175,7 +176,7 @@ class PtyBoard:
         self._thread.join(timeout=1.0)
         if self._can_thread is not None:
             self._can_thread.join(timeout=1.0)
-            self._bus.shutdown()  # type: ignore[attr-defined]
+            self._bus.shutdown()
             self._can_thread = None
         if not self._unplugged:
             self._unplugged = True

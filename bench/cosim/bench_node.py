@@ -15,7 +15,7 @@ import argparse
 import time
 
 from emulator.node.emulated import EmulatedNode
-from hil.node_config import load_node_config
+from ground.protocol.node_config import load_node_config
 
 
 def step_cost_us(plant: str, steps: int, repeats: int) -> float:

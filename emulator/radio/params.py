@@ -1,7 +1,7 @@
 """Radio parameters: one frozen dataclass loaded from ``data/truetime_default.toml``.
 
 The file keeps one table per parameter with ``value``, ``unit``, ``source`` and an optional
-``note`` (same format as the plant files, see :mod:`emulator.plants.params`). The dataclass adds
+``note`` (same format as the plant files, see :mod:`plants.params`). The dataclass adds
 the derived timings (backoff period, ACK wait, airtimes) so that every number used by the MAC is
 computed from the constants of the file, never typed in code.
 
@@ -31,6 +31,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 __all__ = ["DATA_DIR", "DEFAULT_FILE", "RadioParams", "load_radio_params"]
 
@@ -337,7 +338,9 @@ class RadioParams:
         >>> tt.mac_min_be, tt == p.truetime_compatible()
         (0, True)
         """
-        fixed = {k: int(v) if k in _INT_FIELDS else float(v) for k, v in changes.items()}
+        fixed: dict[str, Any] = {
+            k: int(v) if k in _INT_FIELDS else float(v) for k, v in changes.items()
+        }
         return dataclasses.replace(self, **fixed)
 
     def truetime_compatible(self) -> RadioParams:

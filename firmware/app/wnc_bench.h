@@ -4,7 +4,7 @@
  *
  * Bench frames are CAN frames (11-bit id, 0..8 data bytes) so that the same messages travel over
  * CAN (PIC32 CAN-FD) or a UART; `build/firmware/<plant>/bench.dbc` (generated from the node
- * description by hil/node_config.py) describes them for cantools. On a UART a frame is
+ * description by ground/protocol/node_config.py) describes them for cantools. On a UART a frame is
  *
  *     0xA5 | id & 0xFF | id >> 8 | dlc | data[dlc] | crc8
  *

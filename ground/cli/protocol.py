@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from enum import StrEnum
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -22,7 +22,7 @@ class _ModeName(StrEnum):
     zoh = "zoh"
 
 
-def _core():  # type: ignore[no-untyped-def]
+def _core():
     try:
         from ground.protocol import core
     except ImportError as exc:
@@ -99,20 +99,24 @@ def decode(
 @app.command()
 def vectors(
     path: Annotated[
-        str, typer.Option("--path", help="Vector file (default tests/vectors/frames.json).")
-    ] = "",
+        str,
+        typer.Option(
+            "--path", help="Vector file to check (the repository's: tests/vectors/frames.json)."
+        ),
+    ],
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Check the shared frame vectors: C encoding == stored bytes == pymavlink; C decodes them.
+    """Check a file of frame vectors: C encoding == stored bytes == pymavlink; C decodes them.
 
-    Exit code 1 if any vector disagrees.
+    Exit code 1 if any vector disagrees. The file is the caller's (the product reads no test
+    data): the repository's vectors are ``tests/vectors/frames.json``.
     """
     from pathlib import Path
 
     core = _core()
     from ground.protocol import mavlink_dialect
 
-    file = Path(path) if path else Path(__file__).resolve().parents[2] / "tests/vectors/frames.json"
+    file = Path(path)
     try:
         doc = json.loads(file.read_text())
         mavlink_dialect.dialect()
@@ -130,7 +134,7 @@ def vectors(
         if not (c_hex == py_hex == v["hex"] and decoded == [frame]):
             bad.append(i)
     rejected = [not core.decode_frames(bytes.fromhex(r["hex"])) for r in doc.get("rejects", [])]
-    result = {
+    result: dict[str, Any] = {
         "file": str(file),
         "frames": len(doc["frames"]),
         "mismatched": bad,

@@ -104,7 +104,7 @@ class RuntimeController:
         K: ArrayLike,
         A_w: ArrayLike,
         B_w: ArrayLike,
-        outputs: Mapping[Sequence[int], tuple[ArrayLike, ArrayLike]],
+        outputs: Mapping[tuple[int, ...], tuple[ArrayLike, ArrayLike]],
         basis_s: Sequence[float],
         dt_s: float,
     ) -> None:
@@ -425,9 +425,9 @@ def plant_step_check(
     """
     import control
 
-    from emulator.plants.registry import get_plant
-    from emulator.plants.simulator import simulate
     from ground.controller.controller_file import ControllerFile
+    from plants.registry import get_plant
+    from plants.simulator import simulate
 
     if not isinstance(cf, ControllerFile):
         raise TypeError("expected a ControllerFile")

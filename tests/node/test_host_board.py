@@ -17,7 +17,7 @@ import importlib
 from emulator.node.emulated import EmulatedNode
 from emulator.node.ideal_loop import run_loop
 from hil.bench_link import BenchCodec
-from hil.node_config import load_node_config
+from ground.protocol.node_config import load_node_config
 
 CFG = load_node_config("quadrotor")
 

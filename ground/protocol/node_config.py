@@ -1,0 +1,368 @@
+"""The plant-side node described once: link timing, signals, scaling, safe values.
+
+``firmware/config/<plant>.toml`` is the single description from which the firmware's
+configuration header (:func:`render_header`), the bench-link DBC (:func:`bench_database`) and the
+ground station's link parameters are all derived, so that the two ends cannot disagree.
+
+Run ``python -m ground.protocol.node_config header|dbc CONFIG.toml OUT`` to generate the files
+(the firmware build does this; see mk/firmware.mk).
+"""
+
+from __future__ import annotations
+
+import argparse
+import struct
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = [
+    "BENCH_ACTUATOR_BASE_ID",
+    "BENCH_SENSOR_BASE_ID",
+    "BENCH_STATUS_ID",
+    "CONFIG_DIR",
+    "Command",
+    "Measured",
+    "NodeConfig",
+    "bench_database",
+    "load_node_config",
+    "render_header",
+]
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "firmware" / "config"
+
+# Bench-link CAN identifiers (11-bit). Two float32 signals per 8-byte frame.
+BENCH_SENSOR_BASE_ID = 0x100
+BENCH_ACTUATOR_BASE_ID = 0x200
+BENCH_STATUS_ID = 0x300
+
+
+@dataclass(frozen=True)
+class Measured:
+    """A measured signal: name (the plant's), unit, ADC channel and scaling.
+
+    Parameters
+    ----------
+    name : str
+        Signal name, the plant's measured name (``"psi1_m"``).
+    unit : str
+        SI unit, as text.
+    adc_channel : int
+        ADC input the board reads it from (unique within a node).
+    scale : float
+        Signal value per ADC count, in ``unit``/count.
+    offset : float
+        Signal value at 0 counts, in ``unit``: value = ``offset + scale · counts``.
+    """
+
+    name: str
+    unit: str
+    adc_channel: int
+    scale: float
+    offset: float
+
+
+@dataclass(frozen=True)
+class Command:
+    """A command: name (the plant's input), unit, PWM channel, range and safe value.
+
+    Parameters
+    ----------
+    name : str
+        Command name, the plant's input name (``"w1_rad_s"``).
+    unit : str
+        SI unit, as text.
+    pwm_channel : int
+        PWM output the board drives (unique within a node).
+    min, max : float
+        Range, in ``unit``; commands are saturated to it, and it spans the PWM duty range.
+    safe : float
+        Value output in the safe state, in ``unit`` (within ``[min, max]``).
+    """
+
+    name: str
+    unit: str
+    pwm_channel: int
+    min: float
+    max: float
+    safe: float
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """Everything both ends of the links must agree on (see ``firmware/config/*.toml``).
+
+    Parameters
+    ----------
+    plant : str
+        Plant registry name (:mod:`plants.registry`).
+    slot_s : float
+        Slot length T_s of the transmission scheme, in s (§3.2.8).
+    repeats : int
+        Copies r_p of each slot, one every T_s / r_p (>= 2).
+    uplink_id, downlink_id : int
+        Link ids of the measured signals (plant → ground) and of the commands (ground → plant).
+    guard_s : float
+        Constant added to every release instant, in s (``wnc_rx.h``).
+    safe_after_cycles : int
+        Downlink cycles without a complete command vector before the outputs go safe.
+    tick_hz : int
+        Firmware time base, in ticks per second.
+    radio_baud, bench_baud : int
+        UART baud rates of the radio module and of the bench link, in bit/s.
+    sysid, compid : int
+        MAVLink system and component ids of the node.
+    measured : tuple of Measured
+        Measured signals, in the plant's ``measured_names`` order.
+    commands : tuple of Command
+        Commands, in the plant's input order.
+    """
+
+    plant: str
+    slot_s: float
+    repeats: int
+    uplink_id: int
+    downlink_id: int
+    guard_s: float
+    safe_after_cycles: int
+    tick_hz: int
+    radio_baud: int
+    bench_baud: int
+    sysid: int
+    compid: int
+    measured: tuple[Measured, ...]
+    commands: tuple[Command, ...]
+
+    @property
+    def sub_s(self) -> float:
+        """Sub-slot T_s / r_p: the firmware's tick period."""
+        return self.slot_s / self.repeats
+
+    @property
+    def slot_ticks(self) -> int:
+        """T_s in firmware ticks."""
+        return round(self.slot_s * self.tick_hz)
+
+    def uplink_cycle_s(self) -> float:
+        """Cycle length (n_meas + 1) T_s of the measured-signal link."""
+        return (len(self.measured) + 1) * self.slot_s
+
+    def downlink_cycle_s(self) -> float:
+        """Cycle length (n_cmd + 1) T_s of the command link."""
+        return (len(self.commands) + 1) * self.slot_s
+
+
+def load_node_config(path_or_plant: str | Path) -> NodeConfig:
+    """Load and check a node description (a path, or a plant name in ``firmware/config``).
+
+    Parameters
+    ----------
+    path_or_plant : str or pathlib.Path
+        A TOML file, or (without a suffix) a plant name: ``firmware/config/<plant>.toml``.
+
+    Returns
+    -------
+    NodeConfig
+
+    Raises
+    ------
+    ValueError
+        On a missing key, T_s not a whole number of ticks divisible by r_p, r_p < 2, a command
+        whose range is empty (min >= max), whose safe value lies outside [min, max], or
+        duplicate channels.
+    FileNotFoundError
+        If the file does not exist.
+
+    Examples
+    --------
+    >>> cfg = load_node_config("crane")
+    >>> cfg.repeats, len(cfg.measured), len(cfg.commands), round(cfg.sub_s, 6)
+    (2, 5, 3, 0.005)
+    """
+    path = Path(path_or_plant)
+    if not path.suffix:
+        path = CONFIG_DIR / f"{path_or_plant}.toml"
+    with path.open("rb") as fh:
+        raw = tomllib.load(fh)
+    try:
+        link, fw = raw["link"], raw["firmware"]
+        cfg = NodeConfig(
+            plant=raw["plant"],
+            slot_s=float(link["slot_s"]),
+            repeats=int(link["repeats"]),
+            uplink_id=int(link["uplink_id"]),
+            downlink_id=int(link["downlink_id"]),
+            guard_s=float(link["guard_s"]),
+            safe_after_cycles=int(link["safe_after_cycles"]),
+            tick_hz=int(fw["tick_hz"]),
+            radio_baud=int(fw["radio_baud"]),
+            bench_baud=int(fw["bench_baud"]),
+            sysid=int(fw["sysid"]),
+            compid=int(fw["compid"]),
+            measured=tuple(Measured(**m) for m in raw["measured"]),
+            commands=tuple(Command(**c) for c in raw["command"]),
+        )
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: incomplete node description ({exc})") from None
+    ticks = cfg.slot_s * cfg.tick_hz
+    if cfg.repeats < 2:
+        raise ValueError(f"{path}: repeats (r_p) must be >= 2")
+    if abs(ticks - round(ticks)) > 1e-9 * ticks or round(ticks) % cfg.repeats:
+        raise ValueError(f"{path}: T_s = {cfg.slot_s} s is not a multiple of r_p ticks")
+    for c in cfg.commands:
+        if not c.min < c.max:
+            raise ValueError(f"{path}: range of {c.name} is empty: min {c.min} >= max {c.max}")
+        if not c.min <= c.safe <= c.max:
+            raise ValueError(f"{path}: safe value of {c.name} outside [{c.min}, {c.max}]")
+    for kind, chans in (
+        ("ADC", [m.adc_channel for m in cfg.measured]),
+        ("PWM", [c.pwm_channel for c in cfg.commands]),
+    ):
+        if len(set(chans)) != len(chans):
+            raise ValueError(f"{path}: duplicate {kind} channel")
+    return cfg
+
+
+def _c_float(x: float) -> str:
+    # Nine significant digits round-trip any float32; keep a '.' so that C reads a float literal.
+    text = f"{struct.unpack('<f', struct.pack('<f', x))[0]:.9g}"
+    return (text if any(ch in text for ch in ".e") else text + ".0") + "f"
+
+
+def render_header(cfg: NodeConfig, source: str) -> str:
+    """C header ``wnc_app_config.h`` for the firmware application.
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        The node description.
+    source : str
+        Name of the description it came from, written in the "generated from" comment.
+
+    Returns
+    -------
+    str
+        The header text (``WNC_APP_*`` macros; floats as float32 literals that round-trip).
+    """
+    n_m, n_c = len(cfg.measured), len(cfg.commands)
+    lines = [
+        f"/* Generated by ground/protocol/node_config.py from {source}: do not edit. */",
+        "#ifndef WNC_APP_CONFIG_H",
+        "#define WNC_APP_CONFIG_H",
+        "",
+        f"#define WNC_APP_N_MEASURED {n_m}u",
+        f"#define WNC_APP_N_COMMANDS {n_c}u",
+        f"#define WNC_APP_TICK_HZ {cfg.tick_hz}ul",
+        f"#define WNC_APP_SLOT_TICKS {cfg.slot_ticks}ul",
+        f"#define WNC_APP_REPEATS {cfg.repeats}u",
+        f"#define WNC_APP_UPLINK_ID {cfg.uplink_id}u",
+        f"#define WNC_APP_DOWNLINK_ID {cfg.downlink_id}u",
+        f"#define WNC_APP_GUARD_TICKS {round(cfg.guard_s * cfg.tick_hz)}ul",
+        f"#define WNC_APP_SAFE_AFTER_CYCLES {cfg.safe_after_cycles}u",
+        f"#define WNC_APP_RADIO_BAUD {cfg.radio_baud}ul",
+        f"#define WNC_APP_BENCH_BAUD {cfg.bench_baud}ul",
+        f"#define WNC_APP_SYSID {cfg.sysid}u",
+        f"#define WNC_APP_COMPID {cfg.compid}u",
+        f"#define WNC_APP_BENCH_SENSOR_BASE_ID 0x{BENCH_SENSOR_BASE_ID:03x}u",
+        f"#define WNC_APP_BENCH_ACTUATOR_BASE_ID 0x{BENCH_ACTUATOR_BASE_ID:03x}u",
+        f"#define WNC_APP_BENCH_STATUS_ID 0x{BENCH_STATUS_ID:03x}u",
+        "",
+        "/* Per-signal tables, in the order of the TOML file (= the plant's signal order). */",
+        "#define WNC_APP_ADC_CHANNELS { "
+        + ", ".join(f"{m.adc_channel}u" for m in cfg.measured)
+        + " }",
+        "#define WNC_APP_ADC_SCALE { " + ", ".join(_c_float(m.scale) for m in cfg.measured) + " }",
+        "#define WNC_APP_ADC_OFFSET { "
+        + ", ".join(_c_float(m.offset) for m in cfg.measured)
+        + " }",
+        "#define WNC_APP_PWM_CHANNELS { "
+        + ", ".join(f"{c.pwm_channel}u" for c in cfg.commands)
+        + " }",
+        "#define WNC_APP_CMD_MIN { " + ", ".join(_c_float(c.min) for c in cfg.commands) + " }",
+        "#define WNC_APP_CMD_MAX { " + ", ".join(_c_float(c.max) for c in cfg.commands) + " }",
+        "#define WNC_APP_CMD_SAFE { " + ", ".join(_c_float(c.safe) for c in cfg.commands) + " }",
+        "",
+        "#endif /* WNC_APP_CONFIG_H */",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def bench_database(cfg: NodeConfig):  # -> cantools.database.can.Database
+    """The bench-link frames as a cantools database (written out as DBC).
+
+    Sensor frames ``SENSORS_k`` (host -> board) and actuator frames ``ACTUATORS_k`` (board ->
+    host) carry two IEEE float32 signals each, little-endian; ``STATUS`` reports the low byte of
+    the release counter, the safe state, whether a complete cycle was ever released, the
+    incomplete-cycle count and the tick instant of the values.
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        The node description (signal names and units, in order).
+
+    Returns
+    -------
+    cantools.database.can.Database
+        Frames with ids from :data:`BENCH_SENSOR_BASE_ID`, :data:`BENCH_ACTUATOR_BASE_ID` and
+        :data:`BENCH_STATUS_ID`.
+    """
+    from cantools.database.can import Database, Message, Signal
+    from cantools.database.conversion import BaseConversion
+
+    as_float = BaseConversion.factory(is_float=True)
+
+    def float_pairs(base: int, prefix: str, names: list[str], units: list[str], sender: str):
+        msgs = []
+        for k in range(0, len(names), 2):
+            sigs = [
+                Signal(name=n, start=32 * j, length=32, byte_order="little_endian",
+                       conversion=as_float, unit=u)
+                for j, (n, u) in enumerate(zip(names[k : k + 2], units[k : k + 2], strict=True))
+            ]  # fmt: skip
+            msgs.append(Message(frame_id=base + k // 2, name=f"{prefix}_{k // 2}",
+                                length=4 * len(sigs), signals=sigs, senders=[sender]))  # fmt: skip
+        return msgs
+
+    messages = float_pairs(
+        BENCH_SENSOR_BASE_ID, "SENSORS",
+        [m.name for m in cfg.measured], [m.unit for m in cfg.measured], "HOST",
+    ) + float_pairs(
+        BENCH_ACTUATOR_BASE_ID, "ACTUATORS",
+        [c.name for c in cfg.commands], [c.unit for c in cfg.commands], "BOARD",
+    )  # fmt: skip
+    status = [
+        Signal(name="released", start=0, length=8),  # low byte of the release counter
+        Signal(name="safe", start=8, length=1),
+        Signal(name="have_complete", start=9, length=1),
+        Signal(name="incomplete", start=16, length=16),
+        Signal(name="tick", start=32, length=32, unit="tick"),
+    ]
+    messages.append(Message(frame_id=BENCH_STATUS_ID, name="STATUS", length=8, signals=status,
+                            senders=["BOARD"]))  # fmt: skip
+    return Database(messages=messages)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m ground.protocol.node_config header|dbc CONFIG.toml OUT``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name (``sys.argv[1:]`` when ``None``).
+    """
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("kind", choices=["header", "dbc"])
+    ap.add_argument("config", type=Path)
+    ap.add_argument("out", type=Path)
+    args = ap.parse_args(argv)
+    cfg = load_node_config(args.config)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    if args.kind == "header":
+        args.out.write_text(render_header(cfg, str(args.config)))
+    else:
+        args.out.write_text(bench_database(cfg).as_dbc_string())
+
+
+if __name__ == "__main__":
+    main()
