@@ -46,6 +46,8 @@ ALLOWED: dict[str, set[str]] = {
         "plants",
     },
     "ground.cli": {"ground", "emulator", "hil", "plants", "scenarios"},
+    # the machine check of `make doctor`: standard library only (it runs before the .venv exists)
+    "ground.doctor": set(),
     # package markers: their __init__ imports nothing of the product
     "ground": set(),
     "emulator": set(),

@@ -16,8 +16,8 @@ import importlib
 
 from emulator.node.emulated import EmulatedNode
 from emulator.node.ideal_loop import run_loop
-from hil.bench_link import BenchCodec
 from ground.protocol.node_config import load_node_config
+from hil.bench_link import BenchCodec
 
 CFG = load_node_config("quadrotor")
 
