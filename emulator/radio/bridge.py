@@ -35,6 +35,7 @@ time its last byte was handed to the kernel minus its model delivery instant.
 from __future__ import annotations
 
 import errno
+import gc
 import math
 import os
 import select
@@ -220,6 +221,11 @@ class Packetizer:
     def due(self, t_s: float) -> list[tuple[float, bytes, float]]:
         """Frames closed by the timeout at or before ``t_s``.
 
+        Parameters
+        ----------
+        t_s : float
+            Current time, s.
+
         Returns
         -------
         list of (float, bytes, float)
@@ -237,6 +243,18 @@ class Packetizer:
 
         A buffer whose timeout expired before ``t_s`` is closed first (those bytes were a frame
         before the new ones arrived); full frames are closed at ``t_s``.
+
+        Parameters
+        ----------
+        t_s : float
+            Read stamp of ``data``, s (not before the previous call's).
+        data : bytes
+            Bytes read from the serial port (may be empty).
+
+        Returns
+        -------
+        list of (float, bytes, float)
+            ``(close time s, payload, read stamp of its first byte s)``, in order.
         """
         out = self.due(t_s)
         if not data:
@@ -436,6 +454,11 @@ class RadioBridge:
         read_fds = list(fd_side)
         t0 = clock()
         self.stop_reason = "duration"
+        # A full collection walks every frame trace kept so far (tens of ms after a few thousand
+        # frames, seen as lateness spikes in bench/radio/bench_bridge.py); the loop's objects
+        # hold no reference cycles, so reference counting frees them without the collector.
+        gc_was_on = gc.isenabled()
+        gc.disable()
         try:
             while True:
                 now = clock() - t0
@@ -464,6 +487,8 @@ class RadioBridge:
             self.stop_reason = f"{exc.args[0]} closed"
         finally:
             self.elapsed_s = clock() - t0
+            if gc_was_on:
+                gc.enable()
         return self.report()
 
     def _read(self, side: str) -> bytes:
