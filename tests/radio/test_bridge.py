@@ -84,7 +84,7 @@ def _bridge(duration_s: float, links: dict[str, float], **cfg: object) -> Iterat
         ends.append(open_serial(os.ttyname(s), 115_200))
     config = BridgeConfig(radio=load_link(links), **cfg)  # type: ignore[arg-type]
     bridge = RadioBridge(config, ends[0], ends[1])
-    out: dict = {"config": config, "masters": (masters[0][0], masters[1][0])}
+    out: dict = {"config": config, "masters": (masters[0][0], masters[1][0]), "closed": set()}
     th = threading.Thread(target=lambda: out.update(report=bridge.run(duration_s)))
     th.start()
     try:
@@ -95,8 +95,8 @@ def _bridge(duration_s: float, links: dict[str, float], **cfg: object) -> Iterat
         for end in ends:
             end.close()
         for m, s in masters:
-            os.close(m)
-            os.close(s)
+            for fd in {m, s} - out["closed"]:
+                os.close(fd)
 
 
 def _read_exactly(fd: int, n: int, timeout_s: float = 2.0) -> bytes:
@@ -231,6 +231,18 @@ def test_lossy_link_loses_whole_frames_at_the_configured_rate() -> None:
     m = rep["frames_offered"]
     sd = math.sqrt(m * p_loss * (1 - p_loss))
     assert abs(rep["frames_lost"] - m * p_loss) <= 4 * sd  # binomial, 4 sigma
+
+
+def test_a_port_closed_by_its_other_end_stops_the_bridge() -> None:
+    t_start = time.monotonic()
+    with _bridge(10.0, {}) as b:
+        ma, _ = b["masters"]
+        os.write(ma, b"x")
+        time.sleep(0.05)
+        os.close(ma)  # the slave side of A now reads EIO (hang-up)
+        b["closed"].add(ma)
+    assert time.monotonic() - t_start < 5.0
+    assert b["report"]["stop"].endswith(" closed")
 
 
 # --------------------------------------------------------------------------- CLI
