@@ -67,6 +67,7 @@ __all__ = [
 
 SIDES = ("a", "b")
 _READ_CHUNK = 4096
+_MAX_SLEEP_S = 1.0
 _MAX_OUT_BYTES = 1 << 20  # per side: frames beyond this while the reader is stalled are dropped
 _DEFAULT_DISTANCE_FILE = Path(__file__).resolve().parents[1] / "cosim" / "data" / "scenarios.toml"
 
@@ -468,7 +469,9 @@ class RadioBridge:
                 for net in nets:
                     wake = min(wake, net.next_event_time())
                 writing = [self._ends[s].fd for s in SIDES if self._out[s]]
-                ready, _, _ = select.select(read_fds, writing, [], max(0.0, wake - now))
+                # Capped: an idle bridge without --duration has no due instant (inf).
+                timeout_s = min(max(0.0, wake - now), _MAX_SLEEP_S)
+                ready, _, _ = select.select(read_fds, writing, [], timeout_s)
                 now = clock() - t0  # the stamp of every byte read below
                 for s in SIDES:
                     for frame in pkt[s].due(now):

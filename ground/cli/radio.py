@@ -112,6 +112,7 @@ def bridge(
             seed=seed,
             ack_request=not no_ack,
         )
+        signal.signal(signal.SIGTERM, _on_sigterm)
         if make_ptys:
             if port_a is not None or port_b is not None:
                 raise BridgeError("give either PTY_A and PTY_B or --make-ptys, not both")
@@ -126,11 +127,13 @@ def bridge(
                 raise BridgeError(f"PTY_A and PTY_B are the same device ({port_a})")
             ends.append(open_serial(port_a, baud))
             ends.append(open_serial(port_b, baud))
-        signal.signal(signal.SIGTERM, _on_sigterm)
         report = RadioBridge(config, ends[0], ends[1]).run(duration)
     except BridgeError as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(code=2) from None
+    except KeyboardInterrupt:  # before the loop started: nothing to report
+        typer.echo("error: interrupted before the bridge started", err=True)
+        raise typer.Exit(code=130) from None
     finally:
         for end in ends:
             end.close()

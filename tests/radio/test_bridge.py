@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -124,11 +125,11 @@ def _one_frame_s(cfg: BridgeConfig, payload_bytes: int) -> float:
     )
 
 
-def test_bytes_cross_unchanged_with_the_model_latency_both_directions() -> None:
-    n_frames, size = 12, 30
+def _two_way(links: dict[str, float], n_frames: int, size: int, **cfg: object) -> tuple:
+    """Both directions at once: each side writes a frame, waits for it on the other side."""
     lat: dict[str, list[float]] = {"ab": [], "ba": []}
-    with _bridge(1.5, {"mac_min_be": 0}) as b:
-        cfg, (ma, mb) = b["config"], b["masters"]
+    with _bridge(1.5, links, **cfg) as b:
+        ma, mb = b["masters"]
 
         def talk(src: int, dst: int, key: str, tag: int) -> None:
             for i in range(n_frames):
@@ -144,17 +145,34 @@ def test_bytes_cross_unchanged_with_the_model_latency_both_directions() -> None:
         other.start()
         talk(ma, mb, "ab", 1)
         other.join()
+    rep = b["report"]
+    for key in ("a_to_b", "b_to_a"):
+        assert rep[key]["frames_offered"] == rep[key]["frames_delivered"] == n_frames
+        assert rep[key]["bytes_delivered"] == n_frames * size
+        assert rep[key]["lateness"]["p50_s"] >= 0.0
+    return b["config"], lat
+
+
+def test_bytes_cross_unchanged_with_the_model_latency_both_directions() -> None:
+    n_frames, size = 12, 30
+    cfg, lat = _two_way({"mac_min_be": 0}, n_frames, size)
     expected_s = _one_frame_s(cfg, size)  # 0.260 + 0.128 + 0.192 + 1.504 = 2.084 ms
     assert expected_s == pytest.approx(2.084e-3, abs=1e-6)
     for key in ("ab", "ba"):
         assert len(lat[key]) == n_frames
         assert min(lat[key]) >= expected_s  # never earlier than the model
         assert min(lat[key]) <= expected_s + SLACK_S
-    rep = b["report"]
-    for key in ("a_to_b", "b_to_a"):
-        assert rep[key]["frames_offered"] == rep[key]["frames_delivered"] == n_frames
-        assert rep[key]["bytes_delivered"] == n_frames * size
-        assert rep[key]["lateness"]["p50_s"] >= 0.0
+
+
+def test_one_shared_channel_carries_both_directions() -> None:
+    # Standard backoff (BE = 3: 0..7 periods of 320 us) so that simultaneous frames resolve.
+    n_frames, size = 10, 30
+    cfg, lat = _two_way({}, n_frames, size, channels=1)
+    lo_s = _one_frame_s(cfg, size)
+    hi_s = lo_s + (2**cfg.radio.mac_min_be - 1) * cfg.radio.backoff_period_s
+    for key in ("ab", "ba"):
+        assert min(lat[key]) >= lo_s
+        assert min(lat[key]) <= hi_s + SLACK_S
 
 
 @pytest.mark.parametrize("ack", [True, False])
@@ -272,6 +290,21 @@ def test_cli_make_ptys_bridges_and_stops_at_the_duration() -> None:
     assert duration_s <= rep["elapsed_s"] <= duration_s + 0.1
     assert wall_s < duration_s + 15.0  # interpreter start-up on a loaded machine
     assert rep["a_to_b"]["frames_delivered"] == rep["b_to_a"]["frames_delivered"] == 1
+
+
+def test_cli_without_duration_stops_on_sigterm_with_its_report() -> None:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ground.cli.main", "radio", "bridge", "--make-ptys", "--json"],
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    assert proc.stdout is not None
+    names = dict(proc.stdout.readline().split() for _ in range(2))
+    assert set(names) == {"A", "B"}
+    time.sleep(1.5)  # idle longer than the 1 s cap of the loop's sleep
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=10)
+    assert proc.returncode == 0, err
+    assert json.loads(out.strip().splitlines()[-1])["stop"] == "interrupted"
 
 
 @pytest.fixture()
