@@ -44,7 +44,6 @@ import tty
 from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -58,7 +57,6 @@ __all__ = [
     "Packetizer",
     "RadioBridge",
     "SerialEnd",
-    "default_distance_m",
     "load_link",
     "make_pty",
     "open_serial",
@@ -69,7 +67,6 @@ SIDES = ("a", "b")
 _READ_CHUNK = 4096
 _MAX_SLEEP_S = 1.0
 _MAX_OUT_BYTES = 1 << 20  # per side: frames beyond this while the reader is stalled are dropped
-_DEFAULT_DISTANCE_FILE = Path(__file__).resolve().parents[1] / "cosim" / "data" / "scenarios.toml"
 
 
 class BridgeError(ValueError):
@@ -130,14 +127,6 @@ class BridgeConfig:
         return self.packet_timeout_chars * 10.0 / self.baud
 
 
-def default_distance_m() -> float:
-    """Plant–ground distance of the co-simulation scenarios (``emulator/cosim/data``), m."""
-    import tomllib
-
-    with _DEFAULT_DISTANCE_FILE.open("rb") as fh:
-        return float(tomllib.load(fh)["distance"]["value"])
-
-
 def parse_link_overrides(items: list[str] | None) -> dict[str, float]:
     """Parse ``KEY=NUMBER`` radio overrides (the grammar of ``wnc sim --radio``).
 
@@ -181,7 +170,7 @@ def parse_link_overrides(items: list[str] | None) -> dict[str, float]:
 def load_link(overrides: Mapping[str, float]) -> RadioParams:
     """Radio parameters with ``overrides``; a rejected value becomes a :class:`BridgeError`."""
     try:
-        return load_radio_params(**overrides)
+        return load_radio_params(None, **overrides)
     except (ValueError, TypeError) as exc:
         raise BridgeError(f"bad link option: {exc}") from None
 

@@ -91,7 +91,6 @@ def bridge(
         BridgeConfig,
         BridgeError,
         RadioBridge,
-        default_distance_m,
         load_link,
         make_pty,
         open_serial,
@@ -108,7 +107,7 @@ def bridge(
             packet_timeout_chars=ro_chars,
             baud=baud,
             channels=channels,
-            distance_m=default_distance_m() if distance is None else distance,
+            distance_m=_scenario_distance_m() if distance is None else distance,
             seed=seed,
             ack_request=not no_ack,
         )
@@ -144,3 +143,10 @@ def bridge(
     if report["stop"].endswith(" closed"):
         typer.echo(f"error: the bridge stopped because {report['stop']}", err=True)
         raise typer.Exit(code=1)
+
+
+def _scenario_distance_m() -> float:
+    """Plant-ground distance of the co-simulation scenarios (scenarios/data/scenarios.toml), m."""
+    from scenarios.controllers import scenario_data
+
+    return float(scenario_data()["distance"])
