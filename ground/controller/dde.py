@@ -24,13 +24,23 @@ class accepts any number of delays.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["RetardedDDE", "chebyshev_differentiation", "chebyshev_points"]
+if TYPE_CHECKING:
+    from ground.controller.root_certificate import RightmostRoots
+
+__all__ = [
+    "RetardedDDE",
+    "RootsNotCertifiedWarning",
+    "chebyshev_differentiation",
+    "chebyshev_points",
+]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -49,6 +59,12 @@ _EXP_LIMIT = 600.0
 #: A polished root that moved farther than this from its estimate (relative to ``1 + |s|``)
 #: is treated as having jumped to another root and is discarded.
 NEWTON_MAX_JUMP = 0.5
+
+
+class RootsNotCertifiedWarning(UserWarning):
+    """Issued by the array-returning shortcuts when the root set is not certified (the full
+    result with its :class:`~ground.controller.analysis_warnings.AnalysisWarning` is
+    :meth:`RetardedDDE.rightmost`)."""
 
 
 def chebyshev_points(n_intervals: int) -> Array:
@@ -281,63 +297,62 @@ class RetardedDDE:
                 return s, v, True
         return s, v, bool(step_size <= NEWTON_ACCEPT_RTOL * (1.0 + abs(s)))
 
-    def rightmost_roots(
-        self, n_roots: int = 6, n_cheb: int = DEFAULT_N_CHEB, polish: bool = True
-    ) -> CArray:
-        """Rightmost characteristic roots, sorted by decreasing real part.
+    def rightmost(self, n_roots: int = 6, n_cheb: int = 16) -> RightmostRoots:
+        """Certified rightmost roots and their multiplicities (see ``root_certificate``).
 
         Parameters
         ----------
         n_roots : int
-            How many roots to return (fewer if the discretization has fewer reliable ones).
+            Distinct roots wanted (conjugate partners and ties in real part are added).
         n_cheb : int
-            Chebyshev intervals of the generator discretization.
-        polish : bool
-            Newton-polish every returned root on ``det M(s) = 0``.
+            First discretization tried (doubled until the set is certified).
 
         Returns
         -------
-        ndarray of complex, shape (≤ n_roots,)
-            Roots sorted by real part (descending), ties by imaginary part (descending). If no
-            estimate converges under Newton, the unpolished eigenvalues are returned.
+        RightmostRoots
+            Carries a ``roots_not_certified`` warning when no certificate was obtained.
         """
-        G = self.generator_matrix(n_cheb)
-        # Eigenvalues only (cheaper than eig with vectors); Newton starts from the null vector
-        # of M(λ) by SVD, an n × n problem.
-        lam = np.linalg.eigvals(G)
-        lam = lam[np.lexsort((-lam.imag, -lam.real))]
-        if self.tau_max_s == 0.0 or not polish:
-            return lam[:n_roots]
-        roots: list[complex] = []
-        # Polish a few more candidates than requested: spurious discretization eigenvalues
-        # (far left) do not converge and duplicates are merged.
-        for k in range(min(lam.size, 3 * n_roots + 4)):
-            if len(roots) >= n_roots:
-                break
-            s, _, ok = self.newton_polish(lam[k])
-            if not ok or abs(s - lam[k]) > NEWTON_MAX_JUMP * (1.0 + abs(lam[k])):
-                continue
-            if any(abs(s - r) <= 1e-8 * (1.0 + abs(s)) for r in roots):
-                continue
-            roots.append(s)
-        if not roots:
-            # No estimate polished (extreme scaling, e.g. huge gains with a tiny delay): return
-            # the discretization's eigenvalues unpolished rather than nothing.
-            return lam[:n_roots]
-        out = np.array(roots, dtype=complex)
-        order = np.lexsort((-out.imag, -out.real))
-        return out[order][:n_roots]
+        from ground.controller.root_certificate import certified_rightmost_roots
 
-    def spectral_abscissa(self, n_cheb: int = DEFAULT_N_CHEB) -> float:
-        """Largest real part of the characteristic roots (polished rightmost root).
+        return certified_rightmost_roots(self, n_roots, n_cheb)
+
+    def rightmost_roots(self, n_roots: int = 6, n_cheb: int = DEFAULT_N_CHEB) -> CArray:
+        """Rightmost characteristic roots, sorted by decreasing real part (certified).
+
+        Parameters
+        ----------
+        n_roots : int
+            How many roots to return (each distinct root once, multiplicity in
+            :meth:`rightmost`).
+        n_cheb : int
+            First Chebyshev discretization tried.
+
+        Returns
+        -------
+        ndarray of complex
+            ``n_roots`` roots, more when needed to keep a conjugate pair or a tie in real part
+            together, sorted by real part (descending), ties by imaginary part (descending). A
+            :class:`RootsNotCertifiedWarning` is issued when the set is not certified.
+        """
+        res = self.rightmost(n_roots, n_cheb)
+        for w in res.warnings:
+            if w.code == "roots_not_certified":
+                warnings.warn(w.message, RootsNotCertifiedWarning, stacklevel=2)
+        return res.roots
+
+    def spectral_abscissa(self, n_cheb: int = 16) -> float:
+        """Largest real part of the characteristic roots (certified rightmost root).
 
         Parameters
         ----------
         n_cheb : int
-            Chebyshev intervals of the discretization.
+            First Chebyshev discretization tried.
         """
-        roots = self.rightmost_roots(1, n_cheb=n_cheb)
-        return float(roots[0].real)
+        res = self.rightmost(1, n_cheb)
+        for w in res.warnings:
+            if w.code == "roots_not_certified":
+                warnings.warn(w.message, RootsNotCertifiedWarning, stacklevel=2)
+        return res.abscissa
 
     def is_stable(self, n_cheb: int = DEFAULT_N_CHEB, margin: float = 0.0) -> bool:
         """Whether every characteristic root has ``Re s < margin``.

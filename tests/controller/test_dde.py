@@ -34,7 +34,8 @@ def test_scalar_roots_match_lambert_w(a: float, b: float, tau: float) -> None:
     # Reference: Lambert W closed form (scipy.special.lambertw), branches −4..4.
     ref = lambert_roots(a, b, tau, range(-4, 5))
     got = RetardedDDE([[a]], [([[b]], tau)]).rightmost_roots(5, n_cheb=32)
-    assert got.size == 5
+    # Five roots, plus the conjugate partner of the fifth (pairs are never split).
+    assert got.size >= 5 and np.all(np.isin(np.conj(got), got))
     # The rightmost 5 of the closed-form set, matched root by root (Newton-polished).
     for s in got:
         assert np.min(np.abs(ref - s)) < 1e-10 * (1 + abs(s))
