@@ -16,9 +16,11 @@ frequency grid (it does not depend on K),
   delay τ iff ``K R(jω) B`` has an eigenvalue ``μ = e^{jωτ}``. The sweep follows the
   eigenvalue moduli (sorted, hence continuous in ω) across ``|μ| = 1``, refines each crossing
   frequency by bisection and reads ``τ = arg(μ) / ω`` (mod 2π/ω). This is the fast screening
-  test (:meth:`DelayedStateFeedback.margin_sweep`); the reported margins use the exact
-  Kronecker-sum method and the spectral method of :mod:`ground.controller.delay_margin`
-  (:meth:`DelayedStateFeedback.margin`), and tests check that all three agree.
+  test (:meth:`DelayedStateFeedback.margin_sweep`, used by the metaheuristic); the reported
+  margins use the exact crossing-set methods (frequency sweep on ``(jωI − A)⁻¹BK`` and, for
+  n ≤ 10, the Kronecker sum) and the certified spectral method of
+  :mod:`ground.controller.delay_margin` (:meth:`DelayedStateFeedback.margin`), which raises
+  when they disagree.
 
 Limits of the sweep (documented, checked in tests against the exact methods): a modulus that
 touches 1 between two grid points without crossing is not seen; ``A`` must have no eigenvalue on
@@ -36,9 +38,21 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ground.controller.analysis_warnings import (
+    AnalysisWarning,
+    MethodDisagreementError,
+    UnstableLoopError,
+)
 from ground.controller.dde import RetardedDDE
-from ground.controller.delay_margin import crossings_kronecker, delay_margin_spectral
-from ground.controller.hinf import Measure, frequency_grid, hinf_norm, peak_gain_batched
+from ground.controller.delay_margin import delay_margin_report, delay_margin_spectral
+from ground.controller.hinf import (
+    HinfResult,
+    Measure,
+    frequency_grid,
+    hinf_norm,
+    peak_gain_batched,
+    system_frequency_grid,
+)
 
 __all__ = ["DelayedStateFeedback", "MarginReport"]
 
@@ -47,6 +61,8 @@ CArray = NDArray[np.complex128]
 
 #: Bisection steps refining each crossing frequency of the sweep (bracket shrinks by 2⁻³⁴).
 SWEEP_BISECTIONS = 34
+#: The spectral margin (a τ scan with Brent) must agree with the crossing-set methods to this.
+SPECTRAL_AGREE_S = 1e-6
 #: Default frequency grid of the loop analysis (rad/s): 0, then log-spaced.
 DEFAULT_OMEGA_MIN = 1e-3
 DEFAULT_OMEGA_MAX = 1e4
@@ -55,39 +71,49 @@ DEFAULT_N_GRID = 340
 
 @dataclass(frozen=True)
 class MarginReport:
-    """Delay margin of one gain by two independent methods.
+    """Delay margin of one gain by independent methods, checked against each other.
 
     Attributes
     ----------
     kronecker_s : float
-        Kronecker-sum frequency sweep (exact crossing set), polished.
+        Kronecker-sum method (exact crossing set, n ≤ ``KRONECKER_MAX_N``), else the sweep.
     spectral_s : float
-        Spectral rightmost root tracked over τ, Brent at the first sign change.
+        Spectral rightmost root (certified) tracked over τ, Brent at the first sign change.
     omega_rad_s : float
-        Crossing frequency of the first crossing (Kronecker), NaN if none.
+        Crossing frequency of the first crossing, NaN if none.
+    sweep_s : float
+        Frequency-sweeping test (O(n³) per frequency).
+    degenerate : bool
+        The first crossing is a tangential touch (the spectral scan cannot see it; it is then
+        only required not to find an earlier crossing).
+    warnings : tuple of AnalysisWarning
 
     Notes
     -----
-    For extremely non-normal loops (eigenvector condition ~1e10, e.g. quadrotor placements
-    with a strong positive fast-mode feedback cancelled at τ = 0) a crossing at τ → 0+ has
-    ``z = e^{−jωτ}`` so close to 1 that the Kronecker pencil cannot resolve it; the spectral
-    scan from τ = 0 still sees it. :attr:`margin_s` is therefore the smaller of the two, and
-    :attr:`methods_agree` says whether they agree to 1e-6 s.
+    :meth:`DelayedStateFeedback.margin` raises
+    :class:`~ground.controller.analysis_warnings.MethodDisagreementError` when the methods
+    disagree, so a returned report always has :attr:`methods_agree`.
     """
 
     kronecker_s: float
     spectral_s: float
     omega_rad_s: float
+    sweep_s: float = float("nan")
+    degenerate: bool = False
+    warnings: tuple[AnalysisWarning, ...] = ()
 
     @property
     def margin_s(self) -> float:
-        """The reported margin: ``min(kronecker_s, spectral_s)``."""
-        return min(self.kronecker_s, self.spectral_s)
+        """The reported margin (first crossing of the exact crossing-set methods)."""
+        return self.kronecker_s
 
     @property
     def methods_agree(self) -> bool:
-        """Whether the two methods agree to 1e-6 s."""
-        return self.agree <= 1e-6
+        """Whether the spectral value agrees with the crossing-set value to 1e-6 s (a
+        degenerate touch: the spectral scan finds no earlier crossing)."""
+        if self.degenerate:
+            return bool(self.spectral_s >= self.kronecker_s - SPECTRAL_AGREE_S)
+        return self.agree <= SPECTRAL_AGREE_S
 
     @property
     def agree(self) -> float:
@@ -287,17 +313,63 @@ class DelayedStateFeedback:
     def disturbance_norm_single(
         self, K: ArrayLike, tau_s: float, measure: Measure = "elementwise"
     ) -> float:
-        """Same as :meth:`disturbance_norm` for one gain, by :func:`hinf_norm` with direct
-        solves (an independent evaluation path: no Woodbury, several peaks refined).
+        """Same as :meth:`disturbance_norm` for one gain, by :meth:`disturbance_hinf` (an
+        independent evaluation path: direct solves, system-scaled grid, several peaks refined).
 
         Parameters
         ----------
         K : array_like, shape (m, n)
         tau_s : float
         measure : {"elementwise", "sigma"}
+
+        Raises
+        ------
+        UnstableLoopError
+            If the loop is not stable at ``tau_s`` (the norm is infinite).
+        """
+        return self.disturbance_hinf(K, tau_s, measure).norm
+
+    def disturbance_hinf(
+        self, K: ArrayLike, tau_s: float, measure: Measure = "sigma"
+    ) -> HinfResult:
+        """Peak gain of ``H_Ξ`` for one gain, refusing unstable loops (issue 14, failure E).
+
+        The grid is :func:`~ground.controller.hinf.system_frequency_grid` of the loop's own
+        scales (moduli of the eigenvalues of ``A`` and ``A + BK``, ``‖A‖ + ‖BK‖``, ``1/τ``)
+        merged with the loop's grid; a peak at the top edge is reported as a warning.
+
+        Parameters
+        ----------
+        K : array_like, shape (m, n)
+        tau_s : float
+        measure : {"sigma", "elementwise"}
+
+        Returns
+        -------
+        HinfResult
+            Its warnings include those of the stability certificate.
+
+        Raises
+        ------
+        UnstableLoopError
+            If the certified spectral abscissa at ``tau_s`` is ``≥ 0``.
         """
         K = np.asarray(K, dtype=float)
         BK = self.B @ K
+        roots = self.closed_loop_dde(K, tau_s).rightmost(1)
+        if roots.abscissa >= 0.0:
+            raise UnstableLoopError(
+                f"the loop is unstable at τ = {tau_s:g} s (rightmost root real part "
+                f"{roots.abscissa:.6g}); its H∞ norm is infinite"
+            )
+        scales = np.concatenate(
+            [
+                np.abs(np.linalg.eigvals(self.A)),
+                np.abs(np.linalg.eigvals(self.A + BK)),
+                [np.linalg.norm(self.A, 2) + np.linalg.norm(BK, 2), 1.0 / max(tau_s, 1e-300)],
+            ]
+        )
+        grid = np.union1d(system_frequency_grid(scales), self.omega_grid)
 
         def H(w: Array) -> CArray:
             z = np.exp(-1j * w * tau_s)[:, None, None]
@@ -307,7 +379,10 @@ class DelayedStateFeedback:
             )
             return self.C @ X
 
-        return hinf_norm(H, self.omega_grid, measure=measure).norm
+        res = hinf_norm(H, grid, measure=measure)
+        return HinfResult(
+            res.norm, res.omega_peak_rad_s, res.n_evals, (*roots.warnings, *res.warnings)
+        )
 
     # ---------------------------------------------------------------- delay margin
     def _loop_eigs(self, K: Array, omega: Array) -> CArray:
@@ -387,26 +462,45 @@ class DelayedStateFeedback:
         return margin
 
     def margin(self, K: ArrayLike, tau_upper_s: float | None = None) -> MarginReport:
-        """Delay margin of one gain by the Kronecker and the spectral methods.
+        """Delay margin of one gain: sweep and Kronecker (n ≤ 10) and the spectral method.
 
         Parameters
         ----------
         K : array_like, shape (m, n)
         tau_upper_s : float, optional
-            Search interval of the spectral method; default 1.5 × the Kronecker margin
+            Search interval of the spectral method; default 1.5 × the crossing-set margin
             (or 5 s if that is infinite).
 
         Returns
         -------
         MarginReport
+
+        Raises
+        ------
+        MethodDisagreementError
+            If the methods disagree (:func:`~ground.controller.delay_margin.delay_margin_report`
+            for the crossing-set methods; the spectral value to ``SPECTRAL_AGREE_S``).
         """
         K = np.asarray(K, dtype=float)
         A1 = self.B @ K
         if not bool(self.delay_free_stable(K)[0]):
-            return MarginReport(0.0, 0.0, float("nan"))
-        crossings = crossings_kronecker(self.A, A1)
-        kron = crossings[0].tau_s if crossings else float("inf")
-        omega = crossings[0].omega_rad_s if crossings else float("nan")
-        upper = tau_upper_s or (1.5 * kron if np.isfinite(kron) else 5.0)
+            return MarginReport(0.0, 0.0, float("nan"), 0.0)
+        rep = delay_margin_report(self.A, A1)
+        tau = rep.tau_s
+        upper = tau_upper_s or (1.5 * tau if np.isfinite(tau) else 5.0)
         spec = delay_margin_spectral(self.A, A1, upper)
-        return MarginReport(kron, spec, omega)
+        report = MarginReport(
+            tau,
+            spec,
+            rep.omega_rad_s,
+            rep.by_method.get("sweep", float("nan")),
+            rep.degenerate,
+            rep.warnings,
+        )
+        covered = tau_upper_s is None or tau <= tau_upper_s or spec < tau_upper_s
+        if covered and not report.methods_agree:
+            raise MethodDisagreementError(
+                f"delay margin: the crossing-set methods give {tau:.12g} s but the spectral "
+                f"scan gives {spec:.12g} s"
+            )
+        return report

@@ -34,13 +34,19 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from ground.controller.analysis_warnings import AnalysisWarning, MethodDisagreementError
 from ground.controller.dde import RetardedDDE
+from ground.controller.frequency_sweep import sweep_candidates
 
 __all__ = [
     "Crossing",
+    "DelayMargin",
     "RegionalMargin",
+    "confirm_crossing",
     "crossings_kronecker",
+    "crossings_sweep",
     "delay_margin",
+    "delay_margin_report",
     "delay_margin_spectral",
     "regional_delay_margin",
     "spectral_abscissa",
@@ -82,11 +88,15 @@ class Crossing:
         ``tau_s + 2πk/ω``.
     period_s : float
         ``2π/ω``.
+    degenerate : bool
+        The root touches the axis at ``tau_s`` without crossing it (``Re s`` has a maximum 0
+        there); the delay is located only to about ``√ε``.
     """
 
     omega_rad_s: float
     tau_s: float
     period_s: float
+    degenerate: bool = False
 
 
 def spectral_abscissa(
@@ -109,49 +119,83 @@ def spectral_abscissa(
     return RetardedDDE(A0, [(A1, tau_s)]).spectral_abscissa(n_cheb)
 
 
-def _polish_crossing(A0: Array, A1: Array, omega: float, tau: float) -> tuple[float, float] | None:
-    """Refine an approximate crossing ``(ω, τ)``: Brent on ``Re s(τ) = 0`` near ``τ``.
+#: A root whose largest real part over τ near a candidate reaches above −TOUCH_TOL·(1 + |s|)
+#: without changing sign is a tangential touch of the axis (a degenerate crossing): the system
+#: is not stable at that delay, so it ends the stability interval.
+TOUCH_TOL = 1e-10
 
-    Returns ``None`` if no sign change of ``Re s`` is found near ``τ`` (a spurious candidate,
-    or a tangential touch that does not change stability) or the refined root is not on the
-    imaginary axis.
+
+def confirm_crossing(
+    A0: Array, A1: Array, omega: float, tau: float
+) -> tuple[float, float, bool] | None:
+    """Confirm an approximate crossing ``(ω, τ)`` on the exact characteristic equation.
+
+    Brent on ``Re s(τ) = 0`` near ``τ`` (``s(τ)`` the root Newton-tracked from ``jω``); if
+    ``Re s`` does not change sign nearby, golden-section maximisation of ``Re s(τ)`` decides
+    whether the root touches the axis (a tangential, degenerate crossing: issue 14, failure D).
+
+    Parameters
+    ----------
+    A0, A1 : ndarray, shape (n, n)
+    omega, tau : float
+        Candidate crossing frequency (rad/s) and delay (s).
+
+    Returns
+    -------
+    (omega_rad_s, tau_s, degenerate) or None
+        ``None`` for a spurious candidate (no root reaches the axis near τ).
     """
 
     def root_at(t: float) -> complex:
-        s, _, _ = RetardedDDE(A0, [(A1, t)]).newton_polish(1j * omega)
+        with np.errstate(over="ignore", invalid="ignore"):
+            s, _, _ = RetardedDDE(A0, [(A1, t)]).newton_polish(1j * omega)
         return s
 
     def re(t: float) -> float:
         return float(root_at(t).real)
 
-    step = 1e-6 * max(tau, 1e-3)
+    def accept(t_star: float, degenerate: bool) -> tuple[float, float, bool] | None:
+        s = root_at(t_star)
+        tol = (TOUCH_TOL if degenerate else CONFIRM_TOL) * (1.0 + abs(s))
+        if not abs(s.real) <= max(tol, CONFIRM_TOL * (1.0 + abs(s))):
+            return None
+        if abs(abs(s.imag) - omega) > 0.1 * omega:
+            return None
+        return float(abs(s.imag)), float(t_star), degenerate
+
+    step0 = 1e-6 * max(tau, 1e-3)
+    step = step0
     lo, hi = max(tau - step, 0.0), tau + step
     f_lo, f_hi = re(lo), re(hi)
-    for _ in range(20):
+    for _ in range(12):
         if not (np.isfinite(f_lo) and np.isfinite(f_hi)):
-            return None
-        if f_lo * f_hi <= 0.0:
             break
+        if f_lo * f_hi <= 0.0:
+            if f_lo == 0.0:
+                return accept(lo, False)
+            if f_hi == 0.0:
+                return accept(hi, False)
+            try:
+                t_star = scipy.optimize.brentq(
+                    re, lo, hi, xtol=TAU_XTOL_S, rtol=4 * np.finfo(float).eps
+                )
+            except ValueError:  # Newton left the root's basin (NaN) inside the bracket
+                break
+            return accept(float(t_star), False)
         step *= 4.0
         lo, hi = max(tau - step, 0.0), tau + step
         f_lo, f_hi = re(lo), re(hi)
-    else:
+    # No sign change: a touch? Maximise Re s(τ) near the candidate.
+    span = 1e-3 * max(tau, 1e-3)
+    res = scipy.optimize.minimize_scalar(
+        lambda t: -re(t) if np.isfinite(re(t)) else np.inf,
+        bounds=(max(tau - span, 0.0), tau + span),
+        method="bounded",
+        options={"xatol": 1e-13 * max(tau, 1.0)},
+    )
+    if not np.isfinite(res.fun):
         return None
-    if f_lo == 0.0:
-        t_star = lo
-    elif f_hi == 0.0:
-        t_star = hi
-    else:
-        try:
-            t_star = scipy.optimize.brentq(
-                re, lo, hi, xtol=TAU_XTOL_S, rtol=4 * np.finfo(float).eps
-            )
-        except ValueError:  # Newton left the root's basin (NaN) inside the bracket
-            return None
-    s = root_at(t_star)
-    if abs(s.real) > CONFIRM_TOL * (1.0 + abs(s)) or abs(abs(s.imag) - omega) > 0.1 * omega:
-        return None
-    return float(abs(s.imag)), float(t_star)
+    return accept(float(res.x), True)
 
 
 def crossings_kronecker(A0: ArrayLike, A1: ArrayLike, polish: bool = True) -> list[Crossing]:
@@ -216,26 +260,180 @@ def crossings_kronecker(A0: ArrayLike, A1: ArrayLike, polish: bool = True) -> li
                 taus.append(abs(phase) / omega)
             for tau in taus:
                 w_c = omega
+                degenerate = False
                 if polish:
-                    refined = _polish_crossing(A0, A1, omega, tau)
+                    refined = confirm_crossing(A0, A1, omega, tau)
                     if refined is None:
                         continue
-                    w_c, tau = refined
-                if any(
-                    abs(c.omega_rad_s - w_c) < 1e-7 * (1 + w_c) and abs(c.tau_s - tau) < 1e-7
-                    for c in found
-                ):
-                    continue
-                found.append(Crossing(w_c, tau, 2.0 * np.pi / w_c))
+                    w_c, tau, degenerate = refined
+                _add_crossing(found, Crossing(w_c, tau, 2.0 * np.pi / w_c, degenerate))
     return sorted(found, key=lambda c: c.tau_s)
+
+
+def _add_crossing(found: list[Crossing], c: Crossing) -> None:
+    """Append ``c`` unless the same crossing (ω and τ to 1e-7) is already in ``found``."""
+    for d in found:
+        if abs(d.omega_rad_s - c.omega_rad_s) < 1e-7 * (1 + c.omega_rad_s) and abs(
+            d.tau_s - c.tau_s
+        ) < 1e-7 * (1 + c.tau_s):
+            return
+    found.append(c)
+
+
+def crossings_sweep(
+    A0: ArrayLike, A1: ArrayLike, first_only: bool = False
+) -> tuple[list[Crossing], list[AnalysisWarning]]:
+    """Imaginary-axis crossings by the frequency-sweeping test, ``O(n³)`` per frequency.
+
+    See :mod:`ground.controller.frequency_sweep`; each candidate is confirmed by
+    :func:`confirm_crossing` (as in :func:`crossings_kronecker`).
+
+    Parameters
+    ----------
+    A0, A1 : array_like, shape (n, n)
+    first_only : bool
+        Confirm candidates in order of increasing delay and stop at the first confirmed one
+        (all a margin needs; large n has many candidates).
+
+    Returns
+    -------
+    crossings : list of Crossing
+        Sorted by ``tau_s``.
+    warnings : list of AnalysisWarning
+    """
+    A0 = np.atleast_2d(np.asarray(A0, dtype=float))
+    A1 = np.atleast_2d(np.asarray(A1, dtype=float))
+    pairs, warns = sweep_candidates(A0, A1)
+    # arg μ ≈ 2π is a crossing at τ → 0+ whose phase rounded to the other side of the cut.
+    pairs += [(w, 0.0) for w, t in pairs if t >= 2.0 * np.pi / w * (1.0 - 1e-9)]
+    found: list[Crossing] = []
+    for omega, tau in sorted(pairs, key=lambda p: p[1]):
+        if first_only and found and tau > found[0].tau_s * (1.0 + 1e-6) + 1e-9:
+            break
+        refined = confirm_crossing(A0, A1, omega, tau)
+        if refined is not None:
+            w_c, t_c, degenerate = refined
+            _add_crossing(found, Crossing(w_c, t_c, 2.0 * np.pi / w_c, degenerate))
+            found.sort(key=lambda c: c.tau_s)
+    return sorted(found, key=lambda c: c.tau_s), warns
 
 
 def _is_hurwitz(M: Array) -> bool:
     return bool(np.max(np.linalg.eigvals(M).real) < 0.0)
 
 
+#: Largest n for which the O(n⁶) Kronecker method runs as the cross-check of the sweep.
+KRONECKER_MAX_N = 10
+#: Two methods agree if their margins differ by less than this (relative to 1 + τ); a
+#: degenerate (touching) crossing is located only to about √ε, hence DEGENERATE_AGREE_RTOL.
+AGREE_RTOL = 1e-8
+DEGENERATE_AGREE_RTOL = 1e-5
+
+
+@dataclass(frozen=True)
+class DelayMargin:
+    """Delay margin with the methods that produced and checked it.
+
+    Attributes
+    ----------
+    tau_s : float
+        Largest ``τ*`` with the system stable for every ``τ ∈ [0, τ*)``; 0 if unstable (or a
+        root at ``s = 0``) without delay, ``inf`` if no root ever reaches the axis.
+    omega_rad_s : float
+        Crossing frequency at ``τ*`` (NaN if none).
+    degenerate : bool
+        The first crossing is a tangential touch (see :class:`Crossing`).
+    by_method : dict of str to float
+        The margin from each method run (``"sweep"``, ``"kronecker"``); they agree to
+        ``AGREE_RTOL`` or :class:`~ground.controller.analysis_warnings.MethodDisagreementError`
+        is raised.
+    warnings : tuple of AnalysisWarning
+    """
+
+    tau_s: float
+    omega_rad_s: float
+    degenerate: bool
+    by_method: dict[str, float]
+    warnings: tuple[AnalysisWarning, ...]
+
+
+def _agree(a: float, b: float, rtol: float) -> bool:
+    if np.isinf(a) or np.isinf(b):
+        return bool(a == b)
+    return abs(a - b) <= rtol * (1.0 + max(abs(a), abs(b)))
+
+
+def delay_margin_report(
+    A0: ArrayLike, A1: ArrayLike, methods: tuple[str, ...] | None = None
+) -> DelayMargin:
+    """Delay margin by the frequency sweep, cross-checked by the Kronecker method for small n.
+
+    Parameters
+    ----------
+    A0, A1 : array_like, shape (n, n)
+    methods : tuple of {"sweep", "kronecker"}, optional
+        Methods to run; default both for ``n ≤ KRONECKER_MAX_N``, the sweep alone above.
+
+    Returns
+    -------
+    DelayMargin
+
+    Raises
+    ------
+    MethodDisagreementError
+        If two methods give different first crossings.
+
+    Examples
+    --------
+    >>> m = delay_margin_report([[0.0]], [[-1.0]])
+    >>> round(m.tau_s, 12), sorted(m.by_method)
+    (1.570796326795, ['kronecker', 'sweep'])
+    """
+    A0 = np.atleast_2d(np.asarray(A0, dtype=float))
+    A1 = np.atleast_2d(np.asarray(A1, dtype=float))
+    if methods is None:
+        methods = ("sweep", "kronecker") if A0.shape[0] <= KRONECKER_MAX_N else ("sweep",)
+    if not _is_hurwitz(A0 + A1):
+        return DelayMargin(0.0, float("nan"), False, dict.fromkeys(methods, 0.0), ())
+    warns: list[AnalysisWarning] = []
+    firsts: dict[str, Crossing | None] = {}
+    for name in methods:
+        if name == "sweep":
+            cr, w = crossings_sweep(A0, A1, first_only=True)
+            warns.extend(w)
+        elif name == "kronecker":
+            cr = crossings_kronecker(A0, A1)
+        else:
+            raise ValueError(f"unknown margin method {name!r}")
+        firsts[name] = cr[0] if cr else None
+    taus = {k: (c.tau_s if c else float("inf")) for k, c in firsts.items()}
+    ref_name = methods[0]
+    ref = firsts[ref_name]
+    degenerate = any(c is not None and c.degenerate for c in firsts.values())
+    rtol = DEGENERATE_AGREE_RTOL if degenerate else AGREE_RTOL
+    for name, t in taus.items():
+        if not _agree(t, taus[ref_name], rtol):
+            raise MethodDisagreementError(
+                f"delay margin: {ref_name} gives {taus[ref_name]:.12g} s but {name} gives "
+                f"{t:.12g} s"
+            )
+    first = min((c for c in firsts.values() if c is not None), key=lambda c: c.tau_s, default=ref)
+    if first is None:
+        return DelayMargin(float("inf"), float("nan"), False, taus, tuple(warns))
+    if first.degenerate:
+        warns.append(
+            AnalysisWarning(
+                "degenerate_crossing",
+                f"at τ = {first.tau_s:.9g} s a root touches the imaginary axis at "
+                f"ω = {first.omega_rad_s:.9g} rad/s without crossing it; the margin is located "
+                "only to about 1e-8 relative",
+            )
+        )
+    return DelayMargin(first.tau_s, first.omega_rad_s, first.degenerate, taus, tuple(warns))
+
+
 def delay_margin(A0: ArrayLike, A1: ArrayLike) -> float:
-    """Delay margin by the Kronecker-sum frequency sweep.
+    """Delay margin (frequency sweep, cross-checked by the Kronecker method for small n).
 
     Parameters
     ----------
@@ -246,25 +444,20 @@ def delay_margin(A0: ArrayLike, A1: ArrayLike) -> float:
     float
         Largest ``τ*`` such that the system is stable for every ``τ ∈ [0, τ*)``; ``0.0`` if
         ``A0 + A1`` is not Hurwitz (unstable, or a root at ``s = 0`` for every delay);
-        ``inf`` if no root ever crosses (stable independently of the delay).
+        ``inf`` if no root ever reaches the imaginary axis (stable independently of the delay).
+        A root touching the axis at ``τ*`` without crossing ends the interval too.
 
-    Notes
-    -----
-    For extremely non-normal systems a crossing at τ → 0+ (``z ≈ 1``) can be missed; cross-check
-    with :func:`delay_margin_spectral` (``DelayedStateFeedback.margin`` reports both and their
-    minimum).
+    Raises
+    ------
+    MethodDisagreementError
+        If the methods disagree (see :func:`delay_margin_report`).
 
     Examples
     --------
     >>> round(delay_margin([[0.0]], [[-1.0]]), 9)  # x' = −x(t − τ): π/2
     1.570796327
     """
-    A0 = np.atleast_2d(np.asarray(A0, dtype=float))
-    A1 = np.atleast_2d(np.asarray(A1, dtype=float))
-    if not _is_hurwitz(A0 + A1):
-        return 0.0
-    crossings = crossings_kronecker(A0, A1)
-    return crossings[0].tau_s if crossings else float("inf")
+    return delay_margin_report(A0, A1).tau_s
 
 
 def _first_crossing_spectral(
