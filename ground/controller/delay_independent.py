@@ -103,6 +103,8 @@ def delay_independent_stability(
     True
     >>> delay_independent_stability([[-2.0]], [[-3.0]]).stable
     False
+    >>> delay_independent_stability([[-1.0]], [[-1.0]]).stable  # b = a < 0: ρ → 1 as ω → 0+
+    True
     """
     A1 = np.atleast_2d(np.asarray(A1, dtype=float))
     A3 = np.atleast_2d(np.asarray(A3, dtype=float))
@@ -121,17 +123,30 @@ def delay_independent_stability(
         M = 1j * w[:, None, None] * eye - A1
         return np.linalg.solve(M, np.broadcast_to(A3, M.shape).astype(complex))
 
-    def rho(w: Array) -> NDArray[np.complex128]:
-        # hinf_norm's "elementwise" gain of a 1×1 matrix is its modulus.
-        return _spectral_radius(resolvent_times_A3(w))[:, None, None].astype(complex)
-
     if omega_grid is None:
         omega_b = float(np.linalg.norm(A1, 2) + np.linalg.norm(A3, 2))
         omega_grid = frequency_grid(1e-6 * omega_b, 10.0 * omega_b, 600)
+    omega_pos = float(omega_grid[1])
+
+    def rho(w: Array) -> NDArray[np.complex128]:
+        # Condition (c) is over ω > 0 only: at ω = 0, ρ = ρ(A1⁻¹A3) may equal 1, which (b)
+        # allows (issue 14, failure C). The sweep therefore starts at the first positive
+        # grid point; hinf_norm's "elementwise" gain of a 1×1 matrix is its modulus.
+        w = np.maximum(np.asarray(w, dtype=float), omega_pos)
+        return _spectral_radius(resolvent_times_A3(w))[:, None, None].astype(complex)
+
     if a:
         res = hinf_norm(rho, omega_grid, measure="elementwise")
-        rho_c, omega_c = res.norm, res.omega_peak_rad_s
+        rho_pos, omega_c = res.norm, max(res.omega_peak_rad_s, omega_pos)
+        # The supremum over ω > 0 includes the limit ω → 0+, ρ(A1⁻¹A3).
+        rho_c = max(rho_pos, rho_b)
+        if rho_b >= rho_pos:
+            omega_c = 0.0
     else:
-        rho_c, omega_c = float("nan"), float("nan")
-    c = a and rho_c < 1.0
+        rho_pos = rho_c = omega_c = float("nan")
+    # ρ < 1 at every ω > 0: on the grid, and at the limit ω → 0+ either ρ(A1⁻¹A3) < 1 or
+    # ρ(A1⁻¹A3) = 1 approached from below with det(A1 + A3) ≠ 0 (then the supremum 1 is not
+    # attained).
+    limit_ok = rho_b < 1.0 - RHO_ONE_TOL or (b and abs(rho_b - 1.0) <= RHO_ONE_TOL)
+    c = a and rho_pos < 1.0 and limit_ok
     return DelayIndependentResult(a, b, c, alpha, rho_b, det_sum, rho_c, omega_c)

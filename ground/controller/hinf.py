@@ -26,9 +26,18 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["HinfResult", "frequency_grid", "gain", "hinf_norm", "peak_gain_batched"]
+from ground.controller.analysis_warnings import AnalysisWarning
+
+__all__ = [
+    "HinfResult",
+    "frequency_grid",
+    "gain",
+    "hinf_norm",
+    "peak_gain_batched",
+    "system_frequency_grid",
+]
 
 Array = NDArray[np.float64]
 Measure = Literal["sigma", "elementwise"]
@@ -51,11 +60,15 @@ class HinfResult:
         Frequency of the peak (0.0 when the supremum is at ω = 0).
     n_evals : int
         Frequency points evaluated.
+    warnings : tuple of AnalysisWarning
+        ``peak_at_grid_edge`` when the largest gain is at the top of the grid (the supremum
+        may lie beyond it).
     """
 
     norm: float
     omega_peak_rad_s: float
     n_evals: int
+    warnings: tuple[AnalysisWarning, ...] = ()
 
 
 def frequency_grid(
@@ -77,6 +90,47 @@ def frequency_grid(
     return np.concatenate(
         [[0.0], np.logspace(np.log10(omega_min_rad_s), np.log10(omega_max_rad_s), n_grid)]
     )
+
+
+#: The system grid spans its scales (pole moduli, 1/τ) widened by this factor on each side.
+SCALE_MARGIN = 100.0
+#: Logarithmic points per decade of the system grid.
+POINTS_PER_DECADE = 60
+
+
+def system_frequency_grid(
+    scales_rad_s: ArrayLike, points_per_decade: int = POINTS_PER_DECADE
+) -> Array:
+    """Sweep grid from the system's own frequency scales (issue 14, failure E).
+
+    Parameters
+    ----------
+    scales_rad_s : array_like
+        Characteristic frequencies: moduli of poles, ``1/τ``, norms (non-positive and
+        non-finite entries are ignored).
+    points_per_decade : int
+        Density of the logarithmic part (60: ratio 1.039, resolves damping ratios to ≈ 0.02
+        before refinement).
+
+    Returns
+    -------
+    ndarray
+        ``[0, logspace(min/100, max·100)]``; the default grid of :func:`frequency_grid` when no
+        scale is positive.
+
+    Examples
+    --------
+    >>> g = system_frequency_grid([5e3, 1.0])
+    >>> float(g[1]), float(g[-1])
+    (0.01, 500000.0)
+    """
+    sc = np.asarray(scales_rad_s, dtype=float).ravel()
+    sc = sc[np.isfinite(sc) & (sc > 0.0)]
+    if sc.size == 0:
+        return frequency_grid()
+    lo, hi = float(sc.min()) / SCALE_MARGIN, float(sc.max()) * SCALE_MARGIN
+    n = max(int(np.ceil(points_per_decade * np.log10(hi / lo))), 2)
+    return frequency_grid(lo, hi, n)
 
 
 def gain(values: NDArray[np.complex128], measure: Measure = "sigma") -> Array:
@@ -161,7 +215,16 @@ def hinf_norm(
         n_evals += k
         if v > best:
             best, best_w = v, w
-    return HinfResult(best, best_w, n_evals)
+    warns: tuple[AnalysisWarning, ...] = ()
+    if int(values.argmax()) == grid.size - 1 or best_w >= grid[-1] * (1.0 - 1e-9):
+        warns = (
+            AnalysisWarning(
+                "peak_at_grid_edge",
+                f"the largest gain {best:.6g} is at the top of the frequency grid "
+                f"({grid[-1]:.6g} rad/s); the supremum may lie above it",
+            ),
+        )
+    return HinfResult(best, best_w, n_evals, warns)
 
 
 def _golden_max(
