@@ -9,9 +9,15 @@ Commands (each prints tables, or one JSON object with ``--json``):
   ``pmsm-margins`` tabulate Fig. 2.2(a) (λ1, λ2) and Fig. 2.2(b) (f_p, f_i).
 * ``wnc analyze robot|crane --K "…" --tau T`` — the same loop analysis as the quadrotor for a
   static gain on the measured outputs ``u = K ψ`` at the plant's default operating point.
-* ``wnc analyze margin --controller FILE.json`` and ``wnc analyze hinf --controller FILE.json``
-  — for a controller file (:mod:`ground.controller.controller_file`): the loop
-  ``x' = A x + B K L x(t − τ1 − τ2) + Q ξ`` of its design model.
+* ``wnc analyze margin --controller FILE.json [--ray C]`` and ``wnc analyze hinf --controller
+  FILE.json`` — for a controller file (:mod:`ground.controller.controller_file`): the loop
+  ``x' = A x + B K L x(t − τ1 − τ2) + Q ξ`` of its design model; ``margin --A0 … --A1 …
+  [--A2 … --ray C]`` for given matrices.
+* ``wnc analyze region --A0 … --A1 … --A2 … [--plot FILE.png]`` — stability region of
+  ``x' = A0 x + A1 x(t − τ1) + A2 x(t − τ2)`` on a (τ1, τ2) grid with its boundary curves.
+
+Results that could not be certified carry ``"warnings": [{"code", "message"}, …]`` in the JSON
+and are printed as ``warning (code): …`` on stderr; two methods that disagree are an error.
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ def _fail(message: str, code: int = 2) -> typer.Exit:
     return typer.Exit(code=code)
 
 
-def _parse_matrix(text: str, shape: tuple[int, int] | None = None) -> Any:
+def _parse_matrix(text: str, shape: tuple[int, int] | None = None, name: str = "gain") -> Any:
     import numpy as np
 
     try:
@@ -48,10 +54,21 @@ def _parse_matrix(text: str, shape: tuple[int, int] | None = None) -> Any:
         raise _fail(f"matrix {text!r} has rows of different lengths")
     M = np.array(rows, dtype=float)
     if shape is not None and M.shape != shape:
-        raise _fail(f"gain must be {shape[0]}×{shape[1]}, got {M.shape[0]}×{M.shape[1]}")
+        raise _fail(f"{name} must be {shape[0]}×{shape[1]}, got {M.shape[0]}×{M.shape[1]}")
     if not np.all(np.isfinite(M)):
-        raise _fail("gain has non-finite entries")
+        raise _fail(f"{name} has non-finite entries")
     return M
+
+
+def _warnings_json(*groups: Any) -> list[dict[str, str]]:
+    """Distinct AnalysisWarning objects of several results, as JSON dicts (order kept)."""
+    out: list[dict[str, str]] = []
+    for group in groups:
+        for w in group:
+            d = w.to_json()
+            if d not in out:
+                out.append(d)
+    return out
 
 
 def _finite(o: Any) -> Any:
@@ -75,6 +92,8 @@ def _emit(result: dict[str, Any], as_json: bool, title: str) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    for w in result.pop("warnings", []):
+        typer.echo(f"warning ({w['code']}): {w['message']}", err=True)
     table = Table(title=title)
     table.add_column("quantity")
     table.add_column("value")
@@ -268,25 +287,42 @@ def pmsm_margins(
         typer.echo(f"{value:8.2f}" + "".join(f"{1e3 * v:8.1f}" for v in row))
 
 
+def _checked_margin(loop: Any, gain: Any) -> Any:
+    """``loop.margin(gain)``; a disagreement of the methods is a user-facing error."""
+    from ground.controller.analysis_warnings import MethodDisagreementError
+
+    try:
+        return loop.margin(gain)
+    except MethodDisagreementError as exc:
+        raise _fail(f"the delay margin is not reliable: {exc}", 1) from None
+
+
 def _loop_report(loop: Any, gain: Any, tau: float) -> dict[str, Any]:
-    m = loop.margin(gain)
+    m = _checked_margin(loop, gain)
     stable = bool(tau < m.margin_s)
+    roots = loop.closed_loop_dde(gain, tau).rightmost(6)
     out: dict[str, Any] = {
         "tau_s": tau,
         "delay_margin_s": m.margin_s,
         "delay_margin_kronecker_s": m.kronecker_s,
         "delay_margin_spectral_s": m.spectral_s,
+        "delay_margin_frequency_sweep_s": m.sweep_s,
         "margin_methods_agree": m.methods_agree,
         "crossing_omega_rad_s": m.omega_rad_s,
         "stable_at_tau": stable,
-        "rightmost_roots": [
-            [float(r.real), float(r.imag)] for r in loop.rightmost_roots(gain, tau)
-        ],
+        "rightmost_roots": [[float(r.real), float(r.imag)] for r in roots.roots],
+        "rightmost_root_multiplicity": list(roots.multiplicity),
     }
+    warns = [m.warnings, roots.warnings]
     if loop.Q.shape[1]:
         # Norms of an unstable loop are infinite: reported as null.
-        out["J_d"] = loop.disturbance_norm_single(gain, tau, "elementwise") if stable else None
-        out["hinf_norm"] = loop.disturbance_norm_single(gain, tau, "sigma") if stable else None
+        out["J_d"] = out["hinf_norm"] = None
+        if stable:
+            jd = loop.disturbance_hinf(gain, tau, "elementwise")
+            hi = loop.disturbance_hinf(gain, tau, "sigma")
+            out["J_d"], out["hinf_norm"] = jd.norm, hi.norm
+            warns += [jd.warnings, hi.warnings]
+    out["warnings"] = _warnings_json(*warns)
     return out
 
 
@@ -342,30 +378,175 @@ def _controller_loop(path: Path) -> tuple[Any, Any, Any, float]:
     return cf, loop, cf.K @ L, cf.tau1_s + cf.tau2_s
 
 
+_RAY_HELP = (
+    "Margin along the ray τ2 = C·τ1 (C ≥ 0): the first τ1 at which the loop loses stability."
+)
+
+
 @app.command()
 def margin(
     controller: Annotated[
-        Path, typer.Option("--controller", help="Controller file (JSON) to analyse.")
-    ],
+        Path | None, typer.Option("--controller", help="Controller file (JSON) to analyse.")
+    ] = None,
+    a0: Annotated[
+        str | None, typer.Option("--A0", help="Instead of --controller: A0 of x' = A0 x + …")
+    ] = None,
+    a1: Annotated[str | None, typer.Option("--A1", help="A1 (delayed by τ1).")] = None,
+    a2: Annotated[str | None, typer.Option("--A2", help="A2 (delayed by τ2; needs --ray).")] = None,
+    ray: Annotated[float | None, typer.Option("--ray", help=_RAY_HELP)] = None,
+    tau1_max: Annotated[
+        float, typer.Option("--tau1-max", help="Search bound of τ1 for --ray with --A2 (s).")
+    ] = 10.0,
     as_json: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
 ) -> None:
-    """Delay margin of a controller file's loop (Kronecker and spectral methods) and roots."""
+    """Delay margin (frequency sweep, Kronecker and spectral methods, cross-checked) and roots.
+
+    Either a controller file (loop x' = A x + B K L x(t − τ1 − τ2)) or matrices --A0 --A1
+    [--A2]. With --ray C the margin is taken along τ2 = C·τ1: for a controller file the loop
+    depends on τ1 + τ2 only (τ1* = τ*/(1 + C)); with --A2 the two-delay system
+    x' = A0 x + A1 x(t − τ1) + A2 x(t − τ2) is scanned along the ray.
+    """
+    if ray is not None and not (ray >= 0.0 and ray < float("inf")):
+        raise _fail("--ray must be a finite number >= 0")
+    if controller is not None:
+        if a0 is not None or a1 is not None or a2 is not None:
+            raise _fail("give either --controller or --A0/--A1[/--A2], not both")
+        result = _controller_margin(controller, ray)
+        title = f"{controller}: delay margin"
+    elif a0 is not None and a1 is not None:
+        result = _matrix_margin(a0, a1, a2, ray, tau1_max)
+        title = "delay margin"
+    else:
+        raise _fail("give --controller FILE, or --A0 and --A1 (and --A2 with --ray)")
+    _emit(result, as_json, title)
+
+
+def _controller_margin(controller: Path, ray: float | None) -> dict[str, Any]:
     cf, loop, gain, tau = _controller_loop(controller)
-    m = loop.margin(gain)
+    m = _checked_margin(loop, gain)
+    roots = loop.closed_loop_dde(gain, tau).rightmost(6)
     result = {
         "plant": cf.plant,
         "tau_s": tau,
         "delay_margin_s": m.margin_s,
         "delay_margin_kronecker_s": m.kronecker_s,
         "delay_margin_spectral_s": m.spectral_s,
+        "delay_margin_frequency_sweep_s": m.sweep_s,
         "margin_methods_agree": m.methods_agree,
         "crossing_omega_rad_s": m.omega_rad_s,
         "stable_at_design_delay": bool(tau < m.margin_s),
-        "rightmost_roots": [
-            [float(r.real), float(r.imag)] for r in loop.rightmost_roots(gain, tau)
-        ],
+        "rightmost_roots": [[float(r.real), float(r.imag)] for r in roots.roots],
+        "rightmost_root_multiplicity": list(roots.multiplicity),
     }
-    _emit(result, as_json, f"{controller}: delay margin")
+    if ray is not None:
+        # The loop sees τ1 + τ2 only (z1 z2 = e^{−s(τ1+τ2)}): on τ2 = c·τ1 the margin is at
+        # τ1 = τ*/(1 + c).
+        result["ray_c"] = ray
+        result["ray_margin_tau1_s"] = m.margin_s / (1.0 + ray)
+        result["ray_margin_tau2_s"] = ray * m.margin_s / (1.0 + ray)
+    result["warnings"] = _warnings_json(m.warnings, roots.warnings)
+    return result
+
+
+def _square_matrices(*texts: str | None) -> list[Any]:
+    names = ("--A0", "--A1", "--A2")
+    mats = [_parse_matrix(t, name=n) for t, n in zip(texts, names, strict=False) if t is not None]
+    n = mats[0].shape[0]
+    for M, name in zip(mats, names, strict=False):
+        if M.shape != (n, n):
+            raise _fail(
+                f"{name} must be {n}×{n} (square, like --A0), got {M.shape[0]}×{M.shape[1]}"
+            )
+    return mats
+
+
+def _matrix_margin(
+    a0: str, a1: str, a2: str | None, ray: float | None, tau1_max: float
+) -> dict[str, Any]:
+    from ground.controller.analysis_warnings import MethodDisagreementError
+    from ground.controller.delay_margin import delay_margin_report
+    from ground.controller.multi_delay import ray_margin
+
+    if a2 is None:
+        A0, A1 = _square_matrices(a0, a1)
+        try:
+            m = delay_margin_report(A0, A1)
+        except MethodDisagreementError as exc:
+            raise _fail(f"the delay margin is not reliable: {exc}", 1) from None
+        result: dict[str, Any] = {
+            "delay_margin_s": m.tau_s,
+            "crossing_omega_rad_s": m.omega_rad_s,
+            "degenerate_crossing": m.degenerate,
+            "by_method_s": m.by_method,
+        }
+        if ray is not None:
+            result["ray_c"] = ray
+            result["ray_margin_tau1_s"] = m.tau_s / (1.0 + ray)
+            result["ray_margin_tau2_s"] = ray * m.tau_s / (1.0 + ray)
+        result["warnings"] = _warnings_json(m.warnings)
+        return result
+    if ray is None:
+        raise _fail("with --A2 (two delays) give the ray --ray C (τ2 = C·τ1)")
+    if not (tau1_max > 0.0 and tau1_max < float("inf")):
+        raise _fail("--tau1-max must be a positive number")
+    A0, A1, A2 = _square_matrices(a0, a1, a2)
+    r = ray_margin(A0, A1, A2, ray, tau1_max)
+    return {
+        "ray_c": ray,
+        "ray_margin_tau1_s": r.tau1_s,
+        "ray_margin_tau2_s": r.tau2_s,
+        "crossing_omega_rad_s": r.omega_rad_s,
+        "crossing_residual": r.residual,
+        "tau1_search_max_s": tau1_max,
+        "warnings": _warnings_json(r.warnings),
+    }
+
+
+@app.command()
+def region(
+    a0: Annotated[str, typer.Option("--A0", help="A0 of x' = A0 x + A1 x(t − τ1) + A2 x(t − τ2).")],
+    a1: Annotated[str, typer.Option("--A1", help="A1 (delayed by τ1).")],
+    a2: Annotated[str, typer.Option("--A2", help="A2 (delayed by τ2).")],
+    tau1: Annotated[str, typer.Option("--tau1", help="Grid of τ1 as MIN:MAX:N (s).")] = "0:2:21",
+    tau2: Annotated[str, typer.Option("--tau2", help="Grid of τ2 as MIN:MAX:N (s).")] = "0:2:21",
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write a picture of the region (e.g. r.png).")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
+) -> None:
+    """Stability region in the (τ1, τ2) plane on a grid, with its boundary curves."""
+    from ground.controller.multi_delay import stability_region
+
+    A0, A1, A2 = _square_matrices(a0, a1, a2)
+    t1, t2 = _grid(tau1, "--tau1"), _grid(tau2, "--tau2")
+    for t, name in ((t1, "--tau1"), (t2, "--tau2")):
+        if t.size < 2 or t[0] < 0.0 or not bool((t[1:] > t[:-1]).all()):
+            raise _fail(f"{name} must be an increasing grid of delays >= 0 with N >= 2")
+    reg = stability_region(A0, A1, A2, t1, t2)
+    curves = reg.boundary_curves()
+    result: dict[str, Any] = {
+        "tau1_s": t1.tolist(),
+        "tau2_s": t2.tolist(),
+        "stable": reg.stable.tolist(),
+        "fraction_stable": float(reg.stable.mean()),
+        "spectral_abscissa": reg.abscissa.tolist(),
+        "boundary_curves": [c.tolist() for c in curves],
+    }
+    if plot is not None:
+        try:
+            result["plot"] = str(reg.plot(plot))
+        except (OSError, ValueError) as exc:
+            raise _fail(f"cannot write the picture {plot}: {exc}") from None
+    result["warnings"] = _warnings_json(reg.warnings)
+    if as_json:
+        _emit(result, True, "")
+        return
+    for w in result["warnings"]:
+        typer.echo(f"warning ({w['code']}): {w['message']}", err=True)
+    typer.echo("rows τ1, columns τ2 ('#' = stable)")
+    for value, row in zip(t1, reg.stable, strict=True):
+        typer.echo(f"{value:8.3f} " + "".join("#" if v else "." for v in row))
+    typer.echo(f"{len(curves)} boundary curve(s)" + (f"; picture: {plot}" if plot else ""))
 
 
 @app.command()
@@ -379,21 +560,25 @@ def hinf(
     as_json: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
 ) -> None:
     """H∞ norm (σ_max) and max element norm of the disturbance map ``C(sI − A − e^{−sτ}BKL)⁻¹Q``."""
+    from ground.controller.analysis_warnings import UnstableLoopError
+
     cf, loop, gain, tau_file = _controller_loop(controller)
     tau = tau_file if tau is None else tau
+    if not (tau >= 0.0 and tau < float("inf")):
+        raise _fail("--tau must be a finite number >= 0")
     if loop.Q.shape[1] == 0:
         raise _fail(f"{controller}: the design model has no disturbance input (Q is empty)")
-    m = loop.margin(gain)
-    if not tau < m.margin_s:
-        raise _fail(
-            f"{controller}: the loop is unstable at τ = {tau:g} s (delay margin "
-            f"{m.margin_s:.6g} s); the norm is infinite",
-            1,
-        )
+    try:
+        sigma = loop.disturbance_hinf(gain, tau, "sigma")
+        element = loop.disturbance_hinf(gain, tau, "elementwise")
+    except UnstableLoopError as exc:
+        raise _fail(f"{controller}: {exc}", 1) from None
     result = {
         "plant": cf.plant,
         "tau_s": tau,
-        "hinf_norm": loop.disturbance_norm_single(gain, tau, "sigma"),
-        "max_element_norm": loop.disturbance_norm_single(gain, tau, "elementwise"),
+        "hinf_norm": sigma.norm,
+        "hinf_peak_omega_rad_s": sigma.omega_peak_rad_s,
+        "max_element_norm": element.norm,
+        "warnings": _warnings_json(sigma.warnings, element.warnings),
     }
     _emit(result, as_json, f"{controller}: disturbance H∞ norm")
