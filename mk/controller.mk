@@ -15,3 +15,14 @@ BENCH_TARGETS += bench-controller
 bench-controller-runtime:
 	$(VPY) bench/controller/bench_runtime.py
 BENCH_TARGETS += bench-controller-runtime
+
+# Issue 14: large-n delay margin (frequency sweep, n = 32 and 64, one core) and the seeded
+# exact-answer campaign (>= 2000 scalar and 2×2 cases; fails on a silent wrong answer).
+.PHONY: bench-controller-margin bench-controller-campaign
+bench-controller-margin:
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 \
+	  $(VPY) bench/controller/bench_margin_large.py
+bench-controller-campaign:
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 \
+	  $(VPY) bench/controller/bench_campaign.py
+BENCH_TARGETS += bench-controller-margin bench-controller-campaign

@@ -24,13 +24,15 @@ __all__ = [
 #: ``multiple_root``: a root of multiplicity > 1 (its accuracy is only ``ε^{1/m}``);
 #: ``peak_at_grid_edge``: an H∞ peak sits at the top of the frequency grid (the supremum may lie
 #: beyond it); ``sweep_unresolved``: a frequency sweep ran out of its point budget;
-#: ``degenerate_crossing``: the first root on the imaginary axis touches it without crossing.
+#: ``degenerate_crossing``: the first root on the imaginary axis touches it without crossing;
+#: ``method_missed_crossing``: one margin method missed a crossing the others confirmed.
 WarningCode = Literal[
     "roots_not_certified",
     "multiple_root",
     "peak_at_grid_edge",
     "sweep_unresolved",
     "degenerate_crossing",
+    "method_missed_crossing",
 ]
 
 

@@ -1,19 +1,27 @@
 """Delay margin of ``x' = A0 x + A1 x(t − τ)``: first imaginary-axis crossing as τ grows from 0.
 
-Two independent methods, which the tests require to agree to 1e-6 s:
+Three independent methods; :func:`delay_margin_report` runs the crossing-set methods and raises
+:class:`~ground.controller.analysis_warnings.MethodDisagreementError` when they disagree:
 
-* :func:`crossings_kronecker` — **frequency sweep in closed form** (Chen, Gu & Nett, Automatica
-  31, 1995; Walton & Marshall 1987 for the scalar idea). If ``jω`` is a root for some delay,
-  ``z = e^{−jωτ}`` lies on the unit circle and ``jω`` is an eigenvalue of ``A0 + z A1``; its
-  conjugate ``−jω`` is an eigenvalue of ``A0 + z̄ A1``, so the Kronecker sum
+* :func:`crossings_sweep` — **frequency-sweeping test**, ``O(n³)`` per frequency, adaptive in ω
+  (:mod:`ground.controller.frequency_sweep`; Gu, Kharitonov & Chen 2003, ch. 2): the method for
+  large n (n = 64 in seconds);
+* :func:`crossings_kronecker` — **frequency sweep in closed form** (Chen, Gu & Nett, Syst.
+  Control Lett. 26, 1995; Walton & Marshall 1987 for the scalar idea). If ``jω`` is a root for
+  some delay, ``z = e^{−jωτ}`` lies on the unit circle and ``jω`` is an eigenvalue of
+  ``A0 + z A1``; its conjugate ``−jω`` is an eigenvalue of ``A0 + z̄ A1``, so the Kronecker sum
   ``(A0 + zA1) ⊕ (A0 + z⁻¹A1)`` is singular. Multiplying by ``z`` gives the quadratic eigenvalue
   problem ``[z² (A1 ⊗ I) + z (A0 ⊕ A0) + (I ⊗ A1)] w = 0`` of size n², whose unit-modulus
   eigenvalues give *every* crossing frequency and, through ``arg z``, every crossing delay
-  ``τ = (−arg z + 2πk)/ω``. Each crossing is then polished (Newton on the root, Brent on
-  ``Re s(τ) = 0``).
-* :func:`delay_margin_spectral` — the rightmost root from the spectral discretization of
-  :mod:`ground.controller.dde`, tracked on a τ grid and bracketed by Brent's method at the first
-  sign change of the spectral abscissa.
+  ``τ = (−arg z + 2πk)/ω``. ``O(n⁶)``: kept as the check for ``n ≤ KRONECKER_MAX_N``;
+* :func:`delay_margin_spectral` — the certified rightmost root
+  (:mod:`ground.controller.root_certificate`) tracked on a τ grid and bracketed by Brent's
+  method at the first sign change of the spectral abscissa.
+
+Every crossing candidate of the first two is confirmed by :func:`confirm_crossing` on the exact
+characteristic equation (Brent on ``Re s(τ) = 0``); a root that touches the axis without
+crossing (``Re s(τ)`` has a maximum 0) ends the stability interval too and is reported as a
+degenerate crossing with a warning (issue 14, failure D).
 
 ``ω = 0``: a root at ``s = 0`` does not depend on τ (``det(A0 + A1) = 0``); it is reported as an
 unstable delay-free system (margin 0), never as a crossing.
@@ -381,7 +389,10 @@ def delay_margin_report(
     Raises
     ------
     MethodDisagreementError
-        If two methods give different first crossings.
+        If two methods give different first crossings and the certified spectral abscissa just
+        after the earlier one is not positive (when it is, the earlier one is returned with a
+        ``method_missed_crossing`` warning: every returned crossing is confirmed on the exact
+        equation, so the later method missed it).
 
     Examples
     --------
@@ -411,13 +422,34 @@ def delay_margin_report(
     ref = firsts[ref_name]
     degenerate = any(c is not None and c.degenerate for c in firsts.values())
     rtol = DEGENERATE_AGREE_RTOL if degenerate else AGREE_RTOL
-    for name, t in taus.items():
-        if not _agree(t, taus[ref_name], rtol):
-            raise MethodDisagreementError(
-                f"delay margin: {ref_name} gives {taus[ref_name]:.12g} s but {name} gives "
-                f"{t:.12g} s"
-            )
     first = min((c for c in firsts.values() if c is not None), key=lambda c: c.tau_s, default=ref)
+    late = {k: t for k, t in taus.items() if not _agree(t, taus[ref_name], rtol)}
+    if late:
+        # Every crossing returned is confirmed on the exact equation, so a disagreement means
+        # one method missed the earlier crossing (the Kronecker pencil cannot resolve
+        # z = e^{−jωτ} ≈ 1 at τ → 0+ for extremely non-normal loops). The certified spectral
+        # abscissa arbitrates: just after the earlier crossing the system must be unstable
+        # (refuting the later method's claim); otherwise this is an error.
+        assert first is not None
+        t_min = first.tau_s
+        t_next = min(t for t in taus.values() if t > t_min * (1.0 + rtol) + rtol)
+        probe = t_min + min(1e-3 * (t_min + 1e-9), 0.5 * (t_next - t_min))
+        res = RetardedDDE(A0, [(A1, probe)]).rightmost(1)
+        warns.extend(res.warnings)
+        if first.degenerate or not res.abscissa > 0.0:
+            raise MethodDisagreementError(
+                "delay margin: "
+                + ", ".join(f"{k} gives {t:.12g} s" for k, t in taus.items())
+                + f", and the spectral abscissa at τ = {probe:.6g} s is {res.abscissa:.3g}"
+            )
+        missed = sorted(k for k, t in taus.items() if t > t_min * (1.0 + rtol) + rtol)
+        warns.append(
+            AnalysisWarning(
+                "method_missed_crossing",
+                f"{', '.join(missed)} missed the crossing at τ = {t_min:.9g} s that the other "
+                "method and the certified spectral scan confirm",
+            )
+        )
     if first is None:
         return DelayMargin(float("inf"), float("nan"), False, taus, tuple(warns))
     if first.degenerate:

@@ -121,7 +121,7 @@ def system_frequency_grid(
     Examples
     --------
     >>> g = system_frequency_grid([5e3, 1.0])
-    >>> float(g[1]), float(g[-1])
+    >>> round(float(g[1]), 9), round(float(g[-1]), 3)
     (0.01, 500000.0)
     """
     sc = np.asarray(scales_rad_s, dtype=float).ravel()

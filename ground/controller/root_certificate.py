@@ -167,18 +167,63 @@ def _winding(
     return None
 
 
+def _balanced(dde: RetardedDDE) -> tuple[Array, list[tuple[Array, float]]]:
+    """``D⁻¹A0D`` and ``D⁻¹A_kD`` for one diagonal D balancing ``|A0| + Σ|A_k|`` (LAPACK
+    gebal via :func:`scipy.linalg.matrix_balance`). The roots do not change under the
+    similarity, but the norms in the bounds below shrink for badly scaled (stiff) plants."""
+    import scipy.linalg
+
+    total = np.abs(dde.A0) + sum((np.abs(A) for A, _ in dde.delays), np.zeros_like(dde.A0))
+    _, (scale, _) = scipy.linalg.matrix_balance(total, permute=False, separate=True)
+    inv = 1.0 / scale
+    A0 = inv[:, None] * dde.A0 * scale[None, :]
+    return A0, [(inv[:, None] * A * scale[None, :], th) for A, th in dde.delays]
+
+
 def root_radius_bound(dde: RetardedDDE, sigma: float) -> float:
-    """``R(σ) = ‖A0‖₂ + Σ ‖A_k‖₂ e^{−σθ_k}``: every root with ``Re s ≥ σ`` has ``|s| ≤ R(σ)``.
+    """``R(σ) = ‖A0‖₂ + Σ ‖A_k‖₂ e^{−σθ_k}`` (balanced matrices): every root with
+    ``Re s ≥ σ`` has ``|s| ≤ R(σ)``.
 
     Parameters
     ----------
     dde : RetardedDDE
     sigma : float
     """
-    r = float(np.linalg.norm(dde.A0, 2))
-    for A_k, theta in dde.delays:
+    A0, delayed = _balanced(dde)
+    r = float(np.linalg.norm(A0, 2))
+    for A_k, theta in delayed:
         r += float(np.linalg.norm(A_k, 2)) * float(np.exp(min(-sigma * theta, 700.0)))
     return r
+
+
+def _eigen_box(dde: RetardedDDE, sigma: float) -> tuple[float, float] | None:
+    """A tighter box for the roots with ``Re s ≥ σ`` when ``A0`` is diagonalizable.
+
+    From ``(sI − A0) v = Σ A_k e^{−sθ_k} v`` and ``‖(sI − A0)⁻¹‖ ≤ κ(V)/min_i |s − λ_i|``
+    (Bauer–Fike; ``A0 = VΛV⁻¹``): every such root lies within ``r = κ(V) Σ ‖A_k‖ e^{−σθ_k}`` of
+    an eigenvalue λ_i of A0. Returns ``(right, top)``: ``Re s ≤ right``, ``|Im s| ≤ top`` over
+    the disks that reach ``Re s ≥ σ`` (κ doubled against rounding); ``None`` if V is singular.
+    Stiff plants (‖A0‖ ~ 10⁵ from a fast mode far left) get a box of their slow scale.
+    """
+    A0, delayed = _balanced(dde)
+    lam, V = np.linalg.eig(A0)
+    kappa = float(np.linalg.cond(V))
+    if not np.isfinite(kappa) or kappa > 1e12:
+        return None
+    r = (
+        2.0
+        * kappa
+        * sum(
+            float(np.linalg.norm(A_k, 2)) * float(np.exp(min(-sigma * theta, 700.0)))
+            for A_k, theta in delayed
+        )
+    )
+    near = lam[lam.real + r >= sigma]
+    if near.size == 0:
+        return (sigma, 0.0)
+    right = float(near.real.max()) + r
+    top = float(np.abs(near.imag).max()) + r
+    return right + 0.05 * (abs(right) + r) + 1e-9, 1.05 * top + 1e-9
 
 
 def count_roots_right_of(
@@ -203,14 +248,22 @@ def count_roots_right_of(
     R = 1.05 * root_radius_bound(dde, sigma) + 1e-9
     if sigma >= R:
         return 0
+    right, top = R, R
+    box = _eigen_box(dde, sigma)
+    if box is not None:
+        right, top = min(R, box[0]), min(R, box[1])
+    if sigma >= right:
+        return 0
     theta = max(dde.tau_max_s, 1e-300)
-    width, height = R - sigma, 2.0 * R
+    width, height = right - sigma, 2.0 * top
     perimeter = 2.0 * (width + height)
     # e^{−sθ} turns once per 2π/θ along the vertical edges: start with ~8 points per turn.
     n_init = int(64 + 8.0 * (2.0 * height) * theta / (2.0 * np.pi) + 16.0 * dde.n)
     if n_init > max_points:
         return None
-    corners = np.array([sigma - 1j * R, R - 1j * R, R + 1j * R, sigma + 1j * R, sigma - 1j * R])
+    corners = np.array(
+        [sigma - 1j * top, right - 1j * top, right + 1j * top, sigma + 1j * top, sigma - 1j * top]
+    )
     seg = np.array([width, height, width, height]) / perimeter
     cum = np.concatenate([[0.0], np.cumsum(seg)])
 
@@ -285,6 +338,8 @@ def _cut(roots: list[complex], k: int, theta: float) -> float:
     gap = 0.5 / theta if theta > 0 else 1.0
     if k < len(roots):
         gap = min(gap, 0.5 * (last - roots[k].real))
+    else:  # no known next root: stay on the roots' own scale (tiny θ makes 0.5/θ huge)
+        gap = min(gap, 0.5 * (1.0 + abs(roots[k - 1])))
     return last - max(gap, 1e-12 * (1.0 + abs(last)))
 
 

@@ -169,8 +169,9 @@ def test_bounded_search_returns_a_verified_design(trim1: QuadrotorDesign) -> Non
 def test_non_normal_loop_crossing_at_tiny_delay(trim1: QuadrotorDesign) -> None:
     # A candidate of the §6.4.2 initial box (seed 5) whose placed closed loop is extremely
     # non-normal (eigenvector condition ~6e10, KB has an eigenvalue +27): a root crosses at
-    # τ ≈ 1e-7 s. The Kronecker pencil cannot resolve z = e^{−jωτ} ≈ 1 there; the sweep and the
-    # spectral scan see it, and the reported margin is the smaller one (documented limitation).
+    # τ ≈ 1e-7 s. The Kronecker pencil cannot resolve z = e^{−jωτ} ≈ 1 there; the frequency
+    # sweep and the spectral scan see it: the earlier, confirmed crossing is reported with a
+    # warning that the Kronecker method missed it (issue 14: never a silent pick).
     params = [
         -1.1164690204783865, 1.4551146581055145, 1.5495631862167327, -1.248198912189094,
         -0.5104619675229558, -0.020514776251460365, 0.1341282365582379, 0.01830669641069993,
@@ -178,6 +179,7 @@ def test_non_normal_loop_crossing_at_tiny_delay(trim1: QuadrotorDesign) -> None:
     K = trim1.gains([params])[0]
     report = trim1.loop.margin(K)
     assert report.margin_s < 1e-5
+    assert [w.code for w in report.warnings] == ["method_missed_crossing"]
     assert trim1.loop.margin_sweep(K)[0] < 1e-5
     assert np.isinf(trim1.cost([params])[0])  # infeasible for the search
     # Independent check: at τ = 1e-6 s a root is in the right half-plane (Newton on det M).

@@ -171,7 +171,25 @@ def test_second_order_closed_form(k: float, c: float) -> None:
 
 
 # ----------------------------------------------------------------------------- campaign
-def campaign(n_scalar: int, n_pair: int, seed: int) -> dict[str, int]:
+def lambert_log_roots(a: float, b: float, tau: float, branches: range) -> np.ndarray:
+    """Roots ``s = a + w_k/τ`` with ``w e^{w} = bτe^{−aτ}`` solved in log form,
+    ``w + log w = log(bτ) − aτ + 2πik`` (Newton; no overflow when ``−aτ`` is large, where
+    ``scipy.special.lambertw``'s argument overflows)."""
+    out = []
+    for k in branches:
+        L = np.log(complex(b * tau)) - a * tau + 2j * np.pi * k
+        w = L - np.log(L) if abs(L) > 1.0 else complex(scipy.special.lambertw(np.exp(L), 0))
+        for _ in range(60):
+            step = (w + np.log(w) - L) / (1.0 + 1.0 / w)
+            w -= step
+            if abs(step) < 1e-15 * abs(w):
+                break
+        out.append(a + w / tau)
+    r = np.array(out)
+    return r[np.lexsort((-r.imag, -r.real))]
+
+
+def campaign(n_scalar: int, n_pair: int, seed: int, n_degenerate: int = 0) -> dict[str, int]:
     """Random cases against exact answers; returns counts (``wrong_silent`` must be 0).
 
     Scalar: certified spectral abscissa vs Lambert W (branch 0 and neighbours) and the margin vs
@@ -199,9 +217,9 @@ def campaign(n_scalar: int, n_pair: int, seed: int) -> dict[str, int]:
         except MethodDisagreementError:  # a loud answer, never a silent one
             warned = True
         out["cases"] += 1
-        out["warned"] += warned
-        out["wrong_silent"] += wrong and not warned
-        out["wrong_warned"] += wrong and warned
+        out["warned"] += int(warned)
+        out["wrong_silent"] += int(wrong and not warned)
+        out["wrong_warned"] += int(wrong and warned)
 
     for _ in range(n_scalar):
         a, b = rng.uniform(-3.0, 1.0), rng.uniform(-4.0, 2.0)
@@ -211,12 +229,28 @@ def campaign(n_scalar: int, n_pair: int, seed: int) -> dict[str, int]:
         T = rng.standard_normal((2, 2)) + 2.0 * np.eye(2)
         Ti = np.linalg.inv(T)
         check_case(T @ np.diag(a) @ Ti, T @ np.diag(b) @ Ti, list(zip(a, b, strict=True)))
+    for _ in range(n_degenerate):
+        # Near-degenerate long delays (issue 14, failure A): |b| barely above −a, τ within
+        # 1e-6..1e-1 (relative) of the margin; the sign of the abscissa is what matters.
+        a = float(rng.uniform(-1.0, -0.05))
+        b = a * (1.0 + 10.0 ** rng.uniform(-7.0, -2.0))
+        tau = scalar_margin(a, b) * (1.0 + rng.choice([-1.0, 1.0]) * 10.0 ** rng.uniform(-6, -1))
+        exact = lambert_log_roots(a, b, tau, range(-2, 2))[0].real
+        res = RetardedDDE([[a]], [([[b]], tau)]).rightmost(1)
+        wrong = np.sign(res.abscissa) != np.sign(exact) or abs(res.abscissa - exact) > 1e-8 * (
+            1.0 + abs(exact)
+        )
+        warned = bool(res.warnings)
+        out["cases"] += 1
+        out["warned"] += int(warned)
+        out["wrong_silent"] += int(wrong and not warned)
+        out["wrong_warned"] += int(wrong and warned)
     return out
 
 
 def test_seeded_campaign_has_no_silent_wrong_answer() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        out = campaign(60, 40, seed=14)
-    assert out["cases"] == 100
+        out = campaign(60, 40, seed=14, n_degenerate=5)
+    assert out["cases"] == 105
     assert out["wrong_silent"] == 0, out
