@@ -162,7 +162,12 @@ def quadrotor(
         placed = {"k2": row.tolist(), "rho": rho, "delta_rho": delta_rho, "k1": gain[0].tolist()}
     else:
         raise _fail("give --K, or all of --k2, --rho and --delta-rho")
-    result = design.analyze(gain, tau)
+    from ground.controller.analysis_warnings import MethodDisagreementError
+
+    try:
+        result = design.analyze(gain, tau)
+    except MethodDisagreementError as exc:
+        raise _fail(f"the delay margin is not reliable: {exc}", 1) from None
     if placed is not None:
         result["pole_placement"] = placed
     _emit(result, as_json, f"quadrotor at trim ({vx:g}, {vz:g}) m/s, τ = {tau:g} s")

@@ -12,6 +12,7 @@ docs/benchmarks.md).
 from __future__ import annotations
 
 import warnings
+from typing import Any
 
 import numpy as np
 import pytest
@@ -189,7 +190,7 @@ def lambert_log_roots(a: float, b: float, tau: float, branches: range) -> np.nda
     return r[np.lexsort((-r.imag, -r.real))]
 
 
-def campaign(n_scalar: int, n_pair: int, seed: int, n_degenerate: int = 0) -> dict[str, int]:
+def campaign(n_scalar: int, n_pair: int, seed: int, n_degenerate: int = 0) -> dict[str, Any]:
     """Random cases against exact answers; returns counts (``wrong_silent`` must be 0).
 
     Scalar: certified spectral abscissa vs Lambert W (branch 0 and neighbours) and the margin vs
@@ -198,7 +199,8 @@ def campaign(n_scalar: int, n_pair: int, seed: int, n_degenerate: int = 0) -> di
     A wrong answer counts as *silent* unless a warning or an error came with it.
     """
     rng = np.random.default_rng(seed)
-    out = {"cases": 0, "wrong_silent": 0, "wrong_warned": 0, "warned": 0}
+    out: dict[str, Any] = {"cases": 0, "wrong_silent": 0, "wrong_warned": 0, "warned": 0}
+    out["silent_cases"] = []
 
     def check_case(A0: np.ndarray, A1: np.ndarray, pairs: list[tuple[float, float]]) -> None:
         tau = float(rng.uniform(0.05, 8.0))
@@ -220,6 +222,17 @@ def campaign(n_scalar: int, n_pair: int, seed: int, n_degenerate: int = 0) -> di
         out["warned"] += int(warned)
         out["wrong_silent"] += int(wrong and not warned)
         out["wrong_warned"] += int(wrong and warned)
+        if wrong and not warned:
+            out["silent_cases"].append(
+                {
+                    "A0": A0.tolist(),
+                    "A1": A1.tolist(),
+                    "tau": tau,
+                    "abscissa": res.abscissa,
+                    "exact_abscissa": float(exact_abscissa),
+                    "exact_margin": exact_margin,
+                }
+            )
 
     for _ in range(n_scalar):
         a, b = rng.uniform(-3.0, 1.0), rng.uniform(-4.0, 2.0)
@@ -237,14 +250,21 @@ def campaign(n_scalar: int, n_pair: int, seed: int, n_degenerate: int = 0) -> di
         tau = scalar_margin(a, b) * (1.0 + rng.choice([-1.0, 1.0]) * 10.0 ** rng.uniform(-6, -1))
         exact = lambert_log_roots(a, b, tau, range(-2, 2))[0].real
         res = RetardedDDE([[a]], [([[b]], tau)]).rightmost(1)
-        wrong = np.sign(res.abscissa) != np.sign(exact) or abs(res.abscissa - exact) > 1e-8 * (
-            1.0 + abs(exact)
-        )
+        # The sign counts where it is resolvable in double precision: s = a + w/τ cancels to
+        # about ε·|a| (below that neither value has a sign).
+        resolvable = abs(exact) > 1e3 * np.finfo(float).eps * abs(a)
+        wrong = (resolvable and np.sign(res.abscissa) != np.sign(exact)) or abs(
+            res.abscissa - exact
+        ) > 1e-8 * (1.0 + abs(exact))
         warned = bool(res.warnings)
         out["cases"] += 1
         out["warned"] += int(warned)
         out["wrong_silent"] += int(wrong and not warned)
         out["wrong_warned"] += int(wrong and warned)
+        if wrong and not warned:
+            out["silent_cases"].append(
+                {"a": a, "b": b, "tau": tau, "abscissa": res.abscissa, "exact_abscissa": exact}
+            )
     return out
 
 
