@@ -441,9 +441,9 @@ def certified_rightmost_roots(
                 if count is None and prev is not None and _agree(prev, top):
                     return _result(right, mult, N, True, "discretization_doubling", sigma, n_roots)
             prev = top
-        if 2 * N > max_cheb:
+        if N >= max_cheb:
             break
-        N *= 2
+        N = min(2 * N, max_cheb)
         n_cand *= 2
     if last is None:
         lam = np.linalg.eigvals(dde.generator_matrix(N))

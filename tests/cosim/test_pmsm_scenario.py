@@ -64,8 +64,14 @@ def test_design_check_for_the_scheme_delay():
     m9 = pmsm_margins(0.9, 0.21, d)
     assert m9["nominal"]["delay_margin_s"] < 0.03
     assert not m9["nominal"]["stable_at_scheme_delay"]
-    # ... but at the point the run reaches (40 rad/s, i_q = 0.72 A) the loop is stable.
-    assert m9["end_point"]["stable_at_scheme_delay"]
+    # ... and at the point the run reaches (40 rad/s, i_q = 0.72 A) the continuous-time loop is
+    # not stable either: a high-frequency root chain near 1000 rad/s (the fast inner current
+    # loop, ‖A0‖ ≈ 2e4) lies right of the axis at the 0.21 s round trip. Before issue 14 the
+    # N = 24 discretization missed that chain and this test asserted stability; the certified
+    # roots (argument principle) find it, and an independent brute-force winding count of
+    # det M on [0, 2] × [900, 1200] rad/s gives 5 roots there.
+    assert not m9["end_point"]["stable_at_scheme_delay"]
+    assert max(abs(im) for _, im in m9["end_point"]["rightmost_roots_at_scheme_delay"]) > 900.0
 
 
 def test_ideal_loop_settles_on_the_reference():
