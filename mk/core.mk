@@ -16,7 +16,9 @@ CORE_HOST_LIB := $(BUILD)/host
 CORE_WARN     := -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion
 CORE_INC      := -I$(CORE_DIR) -I$(MAVLINK_DIR)
 CORE_TEST_INC := $(CORE_INC) -I$(CORE_B) -Itests/c -DWNC_CONFIG_HEADER='"wnc_test_config.h"'
-CORE_TEST_SRCS := $(wildcard tests/c/test_*.c)
+# Application suites (tests/c/test_app_*.c) need a node configuration: built apart (test-c-app).
+APP_TEST_SRCS := $(wildcard tests/c/test_app_*.c)
+CORE_TEST_SRCS := $(filter-out $(APP_TEST_SRCS),$(wildcard tests/c/test_*.c))
 CORE_TEST_HDRS := tests/c/wnc_test.h tests/c/wnc_test_config.h $(CORE_B)/wnc_vectors.h
 CORE_VECTORS  := tests/vectors/frames.json
 
@@ -152,8 +154,31 @@ test-c-avr: $(CORE_AVR_TESTS) $(CORE_SIMAVR_RUN)
 	    { echo "C tests FAILED (simavr suite $$s): last line: '$$(tail -n 1 $$log)'"; exit 1; }; \
 	done
 
+# Application tests (firmware/app with the core): host, ASan+UBSan, one build per node
+# configuration (firmware/config/<node>.toml -> build/firmware/<node>/wnc_app_config.h, rule in
+# mk/firmware.mk), the shared harness tests/c/test_main.c with -DWT_APP.
+APP_TEST_NODES := $(basename $(notdir $(wildcard firmware/config/*.toml)))
+APP_TEST_DEPS  := tests/c/test_main.c $(APP_TEST_SRCS) $(wildcard firmware/app/*.h) \
+                  firmware/app/wnc_app.c firmware/app/wnc_bench.c $(CORE_SRCS) $(CORE_HDRS) \
+                  tests/c/wnc_test.h tests/c/wnc_test_config.h $(MAVLINK_STAMP)
+$(CORE_B)/app/%/wnc_app_tests: $(APP_TEST_DEPS) $(BUILD)/firmware/%/wnc_app_config.h
+	@mkdir -p $(@D)
+	gcc $(CORE_SAN_CFLAGS) -Wsign-conversion -DWT_APP -Ifirmware/app -I$(BUILD)/firmware/$* \
+	  tests/c/test_main.c $(APP_TEST_SRCS) firmware/app/wnc_app.c firmware/app/wnc_bench.c \
+	  $(CORE_SRCS) -lm -o $@
+
+.PHONY: test-c-app
+test-c-app: $(foreach n,$(APP_TEST_NODES),$(CORE_B)/app/$(n)/wnc_app_tests)
+	@set -e; for n in $(APP_TEST_NODES); do \
+	  log=$(CORE_B)/app/$$n/tests.log; \
+	  echo "== C tests, application, node $$n (host, ASan+UBSan)"; \
+	  $(CORE_B)/app/$$n/wnc_app_tests > $$log 2>&1 || true; cat $$log; \
+	  tail -n 1 $$log | grep -Eq '^[0-9]+ passed, 0 failed$$' || \
+	    { echo "C tests FAILED ($$log): last line: '$$(tail -n 1 $$log)'"; exit 1; }; \
+	done
+
 BUILD_TARGETS    += core-mavlink core-host-lib
-C_TEST_TARGETS   += test-c-host test-c-mips test-c-avr
+C_TEST_TARGETS   += test-c-host test-c-mips test-c-avr test-c-app
 
 # ---------------------------------------------------------------------------------------------
 # Sizes per target (make firmware): core archives for host, AVR (atmega328p, atmega2560, -Os),

@@ -101,13 +101,13 @@ int wnc_app_on_bytes(wnc_app_t *app, uint8_t stream, uint32_t now, const uint8_t
     wnc_demux_t *m = &app->demux[stream];
     for (size_t i = 0; i < n; i++) {
         wnc_route_t r = wnc_demux_push(m, bytes[i]);
-        if (r == WNC_ROUTE_RADIO && m->pos >= 3u && m->need <= 255u && m->pos < m->need) {
+        if (r == WNC_ROUTE_RADIO && m->pos >= 3u && m->pos < m->need) {
             /* From the third byte on (length and signing flag read), the rest of this radio
              * frame is radio too: skip the per-byte demultiplexer for it, advancing its state as
              * wnc_demux_push() would (tests/c/test_app_demux.c checks the equivalence). */
             size_t rest = (size_t)(m->need - m->pos);
             if (rest > n - 1u - i) rest = n - 1u - i;
-            m->pos = (uint8_t)(m->pos + rest);
+            m->pos = (uint16_t)(m->pos + rest);
             if (m->pos >= m->need) m->pos = 0;
             i += rest;
             continue;
@@ -129,7 +129,7 @@ int wnc_app_on_bytes(wnc_app_t *app, uint8_t stream, uint32_t now, const uint8_t
                 for (size_t j = 1u; j <= rest; j++) {
                     if (wnc_bench_dec_push(&app->bench, bytes[i + j], &f)) on_bench_frame(app, &f);
                 }
-                m->pos = (uint8_t)(m->pos + rest);
+                m->pos = (uint16_t)(m->pos + rest);
                 if (m->pos >= m->need) m->pos = 0;
                 i += rest;
                 run = i + 1u;

@@ -70,13 +70,18 @@ typedef enum wnc_route {
 /** Demultiplexer state; caller-owned; zero-initialise. */
 typedef struct wnc_demux {
     uint8_t route;     /**< route of the frame in progress */
-    uint8_t pos;       /**< bytes of the current frame seen */
+    uint16_t pos;      /**< bytes of the current frame seen (a MAVLink 2 frame has up to 280) */
     uint16_t need;     /**< total length of the current frame (0: not yet known) */
     uint8_t incompat;  /**< MAVLink incompat flags of the current frame */
     uint32_t dropped;  /**< bytes outside frames */
 } wnc_demux_t;
 
-/** Route one byte (frames are recognised by start byte and length; constant work). */
+/**
+ * Route one byte (frames are recognised by start byte and length; constant work). A MAVLink 2
+ * frame (0xFD) is routed whole by its declared length, 10 + len + 2 (+ 13 if incompat bit 0,
+ * signed): up to 280 bytes, none of which is ever routed to the bench decoder, whatever it holds.
+ * A bench frame is 5 + dlc bytes, or 5 if dlc > 8 (as wnc_bench_dec_push() counts it).
+ */
 wnc_route_t wnc_demux_push(wnc_demux_t *m, uint8_t byte);
 
 /** Pack two little-endian IEEE-754 float32 into 8 bytes (the bench signal layout). */

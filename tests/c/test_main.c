@@ -65,7 +65,11 @@ int main(void)
 #if defined(__AVR__)
     stdout = &console;
 #endif
-    /* WT_SUITE selects one suite (AVR: one ELF per suite fits the atmega328p); default all. */
+    /* WT_SUITE selects one suite (AVR: one ELF per suite fits the atmega328p); default all.
+     * WT_APP: the application suites instead (one build per node configuration). */
+#if defined(WT_APP)
+    test_app_demux();
+#else
 #if !defined(WT_SUITE) || (WT_SUITE == 1)
     test_delay();
 #endif
@@ -84,6 +88,7 @@ int main(void)
 #if !defined(WT_SUITE) || (WT_SUITE == 6)
     test_fuzz();
 #endif
+#endif /* WT_APP */
     WT_PRINTF("%lu passed, %lu failed\n", wt_passed, wt_failed);
 #if defined(__AVR__)
     /* simavr exits when the CPU sleeps with interrupts off. */

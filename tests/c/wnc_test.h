@@ -55,5 +55,7 @@ void test_tx(void);
 void test_rx(void);
 void test_recon(void);
 void test_fuzz(void);
+/* Application suites (tests/c/test_app_*.c, built with -DWT_APP per node configuration). */
+void test_app_demux(void);
 
 #endif /* WNC_TEST_H */
