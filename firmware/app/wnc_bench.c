@@ -32,14 +32,17 @@ int wnc_bench_dec_push(wnc_bench_dec_t *d, uint8_t byte, wnc_bench_frame_t *out)
     if (!d || !out) return 0;
     if (d->idx == 0u && byte != WNC_BENCH_STX) return 0;
     d->buf[d->idx++] = byte;
-    if (d->idx == 4u && d->buf[3] > WNC_BENCH_MAX_DLC) {
+    if (d->idx < 5u) return 0;
+    uint8_t dlc = d->buf[3];
+    if (dlc > WNC_BENCH_MAX_DLC) {
+        /* Taken as a frame without data (5 bytes), as wnc_demux_push() frames it: the two stay
+         * aligned, so the byte after it starts the next frame for both. */
         d->bad_length++;
         d->idx = 0;
         return 0;
     }
-    if (d->idx < 5u || d->idx < (uint8_t)(5u + d->buf[3])) return 0;
+    if (d->idx < (uint8_t)(5u + dlc)) return 0;
     d->idx = 0;
-    uint8_t dlc = d->buf[3];
     if (crc8(d->buf + 1, 3u + dlc) != d->buf[4u + dlc]) {
         d->bad_crc++;
         return 0;

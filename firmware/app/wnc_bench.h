@@ -13,7 +13,9 @@
  * demultiplexer routes whole frames by their start byte and length field.
  *
  * Decoder guarantees for untrusted bytes: constant work per byte, no out-of-bounds access; a frame
- * is returned only with a valid CRC and dlc <= 8; everything else is counted.
+ * is returned only with a valid CRC and dlc <= 8; everything else is counted. A frame with
+ * dlc > 8 is 5 bytes long for the decoder and the demultiplexer alike (start, id, dlc and one
+ * byte), so the two never disagree on where the next frame starts.
  */
 #ifndef WNC_BENCH_H
 #define WNC_BENCH_H
@@ -42,7 +44,7 @@ typedef struct wnc_bench_dec {
     uint8_t idx;
     uint32_t frames_ok;  /**< frames returned */
     uint32_t bad_crc;    /**< frames with a CRC mismatch */
-    uint32_t bad_length; /**< dlc > 8 */
+    uint32_t bad_length; /**< dlc > 8 (5 bytes consumed) */
 } wnc_bench_dec_t;
 
 /** Reset a decoder and its counters. */

@@ -213,6 +213,42 @@ static void demux_reproducers(void)
     }
 }
 
+/* Issue 12 item 4: a frame with an invalid dlc (9) is 5 bytes for the bench decoder as for the
+ * demultiplexer, so the valid frame after it decodes (it was lost: bad_crc 1, frames_ok 0). */
+static void bench_invalid_dlc(void)
+{
+    static const uint8_t s[] = {0xA5, 0x00, 0x01, 0x09, 0xA5, 0xa5, 0x00, 0x01, 0x08, 0x00, 0x00,
+                                0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xa9};
+    static wnc_app_t app;
+    wnc_bench_dec_t d;
+    wnc_bench_frame_t f;
+    uint32_t got = 0u;
+    size_t i;
+    uint8_t stream;
+    int chunked;
+    memset(&f, 0, sizeof f);
+    wnc_bench_dec_init(&d);
+    for (i = 0u; i < sizeof s; ++i) {
+        got += (uint32_t)wnc_bench_dec_push(&d, s[i], &f);
+    }
+    CHECK(got == 1u && d.frames_ok == 1u && d.bad_length == 1u && d.bad_crc == 0u);
+    CHECK(f.id == 0x100u && f.dlc == 8u);
+    for (stream = BSP_RADIO; stream <= BSP_BENCH; ++stream) {
+        for (chunked = 0; chunked < 2; ++chunked) {
+            CHECK(wnc_app_init(&app, 0u) == WNC_OK);
+            if (chunked) {
+                (void)wnc_app_on_bytes(&app, stream, 0u, s, sizeof s);
+            } else {
+                for (i = 0u; i < sizeof s; ++i) {
+                    (void)wnc_app_on_bytes(&app, stream, 0u, &s[i], 1u);
+                }
+            }
+            CHECK(app.bench.frames_ok == 1u && app.bench.bad_length == 1u);
+            CHECK(app.bench.bad_crc == 0u && app.demux[stream].pos == 0u);
+        }
+    }
+}
+
 /* Kinds of stream items for the equivalence and oracle checks. */
 enum { IT_COMMAND, IT_FOREIGN, IT_BENCH, IT_STRAY, IT_KINDS };
 
@@ -264,7 +300,11 @@ static void mixed_stream(uint8_t *s, size_t cap, uint8_t *radio, size_t *n_radio
                 f.data[i] = (uint8_t)wt_rand();
             }
             len = wnc_bench_encode(&f, item, sizeof item);
-            if (wt_below(8u) == 0u) {
+            if (wt_below(8u) == 0u) { /* an invalid dlc: a 5-byte frame for both sides */
+                item[3] = (uint8_t)(WNC_BENCH_MAX_DLC + 1u + wt_below(255u - WNC_BENCH_MAX_DLC));
+                item[4] = (wt_below(2u) == 0u) ? WNC_BENCH_STX : WNC_MAVLINK_STX;
+                len = 5u;
+            } else if (wt_below(8u) == 0u) {
                 item[1u + wt_below((uint32_t)len - 1u)] ^= (uint8_t)(1u + wt_below(255u));
                 /* a mutated dlc changes the framing: keep the length the demux will see */
                 if (item[3] != f.dlc) {
@@ -367,5 +407,6 @@ void test_app_demux(void)
 {
     demux_every_length();
     demux_reproducers();
+    bench_invalid_dlc();
     demux_equivalence_and_oracle();
 }
