@@ -151,7 +151,8 @@ float wnc_app_scale_adc(uint8_t i, uint16_t counts) {
     return i < WNC_APP_N_MEASURED ? adc_offset[i] + adc_scale[i] * (float)counts : 0.0f;
 }
 
-/* u clipped to [lo, hi]; NaN gives lo. */
+/* u clipped to [lo, hi]; NaN gives lo (the downlink never reconstructs from a non-finite
+ * sample; wnc_app_pwm_duty() may be given one). */
 static float clip(float u, float lo, float hi) {
     if (!(u >= lo)) return lo;
     return u > hi ? hi : u;
@@ -180,18 +181,23 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now) {
     if (!app) return 1;
     wnc_rx_out_t out;
     if (wnc_rx_tick(&app->rx, now, &out) == 1) {
-        if (out.flags & WNC_RX_FLAG_COMPLETE) {
-            float v[WNC_APP_N_COMMANDS];
-            for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
-                /* Samples far outside the range (a ground sending 1e37) are brought into a wide
-                 * band first, so that neither the conversion to output units nor the
-                 * interpolation overflows to inf (inf - inf would then be NaN, saturated to
-                 * min instead of max). Inside the band nothing changes (NaN stays NaN). */
-                float x = out.value[i];
-                if (x > app->sample_hi[i]) x = app->sample_hi[i];
-                if (x < app->sample_lo[i]) x = app->sample_lo[i];
-                v[i] = app->out_gain[i] * x + app->out_offset[i];
+        uint8_t good = (out.flags & WNC_RX_FLAG_COMPLETE) != 0u;
+        float v[WNC_APP_N_COMMANDS];
+        for (uint8_t i = 0; good && i < WNC_APP_N_COMMANDS; i++) {
+            /* A non-finite command (NaN, +-inf) makes the cycle a bad one, like an incomplete
+             * cycle: not reconstructed, and the outputs go safe (wnc_app.h). Finite samples far
+             * outside the range (a ground sending 1e37) are brought into a wide band, so that
+             * neither the conversion to output units nor the interpolation overflows to inf. */
+            float x = out.value[i];
+            if (!finite_f(x)) {
+                app->cnt.bad_commands++;
+                good = 0u;
             }
+            if (x > app->sample_hi[i]) x = app->sample_hi[i];
+            if (x < app->sample_lo[i]) x = app->sample_lo[i];
+            v[i] = app->out_gain[i] * x + app->out_offset[i];
+        }
+        if (good) {
             (void)wnc_recon_push(&app->recon, out.t_release, v);
             app->t_last_complete = out.t_release;
             app->have_complete = 1u;

@@ -13,7 +13,10 @@
  * Safe state: the outputs take the configured safe values at start-up and whenever the last
  * complete command cycle is older than WNC_APP_SAFE_AFTER_CYCLES downlink cycles (a released but
  * incomplete cycle does not count as complete). They leave it after three consecutive complete
- * cycles, so the quadratic reconstruction runs on fresh samples only.
+ * cycles, so the quadratic reconstruction runs on fresh samples only. A complete cycle with a
+ * non-finite command value (NaN, +-inf) is a fault: it is counted (cnt.bad_commands), not
+ * reconstructed, and treated as an incomplete cycle, so the outputs take the safe values at its
+ * release and leave them only after three consecutive good cycles (firmware/app/README.md).
  *
  * Sizes come from the generated wnc_app_config.h (WNC_APP_N_MEASURED, WNC_APP_N_COMMANDS, ...).
  * No heap, no globals; one wnc_app_t per node. Not re-entrant for the same wnc_app_t.
@@ -42,6 +45,7 @@ typedef struct wnc_app_counters {
     uint32_t ticks;        /**< wnc_app_tick() calls */
     uint32_t safe_entries; /**< transitions into the safe state */
     uint32_t bench_in;     /**< whole sensor vectors received over the bench link */
+    uint32_t bad_commands; /**< complete command cycles refused for a non-finite value */
 } wnc_app_counters_t;
 
 /** Application state (caller-owned). */

@@ -69,6 +69,7 @@ int main(void)
      * WT_APP: the application suites instead (one build per node configuration). */
 #if defined(WT_APP)
     test_app_demux();
+    test_app_safe();
 #else
 #if !defined(WT_SUITE) || (WT_SUITE == 1)
     test_delay();
