@@ -127,15 +127,17 @@ int wnc_recon_eval(const wnc_recon_t *r, wnc_recon_mode_t mode, uint32_t t, floa
     }
     p = r->coef[0];
     d = r->coef[1];
-    h = r->coef[2];
     /* One loop for every mode, out = phi_k + a (d + b D2h) (formulas: wnc_recon_t):
-     * FOH a = s, b = 0; LIN_DELAYED a = s - 1, b = 0; DQI a = s - 2, b = s - 1 (b = 0 adds an
-     * exact 0 to d). ZOH copies phi_k. The mode is looked at once, outside the loop. */
+     * FOH a = s, LIN_DELAYED a = s - 1, both with b = 0 and d in place of D2h; DQI a = s - 2,
+     * b = s - 1. ZOH copies phi_k. FOH and LIN_DELAYED must not read D2h: 0 * D2h is NaN when
+     * phi_{k-2}, a sample they do not use, is NaN or inf or its difference overflows; 0 * d adds
+     * an exact 0 to the finite d these schemes use anyway. The mode is looked at once. */
     if (mode == WNC_RECON_ZOH) {
         memcpy(out, p, (size_t)r->n * sizeof(float));
         return stale;
     }
     b = 0.0f;
+    h = d;
     if (mode == WNC_RECON_FOH) {
         a = s;
     } else if (mode == WNC_RECON_LIN_DELAYED) {
@@ -143,6 +145,7 @@ int wnc_recon_eval(const wnc_recon_t *r, wnc_recon_mode_t mode, uint32_t t, floa
     } else {
         a = s - 2.0f;
         b = s - 1.0f;
+        h = r->coef[2];
     }
     for (i = 0u; i < r->n; ++i) {
         out[i] = p[i] + a * (d[i] + b * h[i]);

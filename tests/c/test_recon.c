@@ -237,10 +237,86 @@ static void test_local_time(void)
     }
 }
 
+static float bits_f32(uint32_t u)
+{
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+/* Samples a scheme does not use do not change its output (issue 12 item 3: FOH and LIN_DELAYED
+ * computed phi_k + a (d + 0 * D2h), so a NaN/inf phi_{k-2}, or an overflowing difference in it,
+ * gave NaN). Reproducer: n = 1, T = 10, samples NaN, 1, 2 at s = 0.5: FOH 2.5, LIN_DELAYED 1.5;
+ * then random bit patterns (NaN, inf, subnormals included) for the unused samples against the
+ * same history with 0 there, bit for bit. */
+static void test_unused_samples(void)
+{
+    static const wnc_recon_mode_t modes[3] = {WNC_RECON_ZOH, WNC_RECON_FOH, WNC_RECON_LIN_DELAYED};
+    wnc_recon_t r;
+    wnc_recon_t ref;
+    float v;
+    float out;
+    float out_ref;
+    int trial;
+    uint32_t differ = 0u;
+    CHECK(wnc_recon_init(&r, 1u, 10u) == WNC_OK);
+    v = bits_f32(0x7FC00000u);
+    CHECK(wnc_recon_push(&r, 0u, &v) == WNC_OK);
+    v = 1.0f;
+    CHECK(wnc_recon_push(&r, 10u, &v) == WNC_OK);
+    v = 2.0f;
+    CHECK(wnc_recon_push(&r, 20u, &v) == WNC_OK);
+    CHECK(wnc_recon_eval(&r, WNC_RECON_FOH, 25u, &out) == 0);
+    CHECK(out == 2.5f);
+    CHECK(wnc_recon_eval(&r, WNC_RECON_LIN_DELAYED, 25u, &out) == 0);
+    CHECK(out == 1.5f);
+    CHECK(wnc_recon_eval(&r, WNC_RECON_ZOH, 25u, &out) == 0);
+    CHECK(out == 2.0f);
+    /* An overflowing difference two samples back: -3e38, 3e38, 3e38. */
+    v = -3e38f;
+    CHECK(wnc_recon_push(&r, 30u, &v) == WNC_OK);
+    v = 3e38f;
+    CHECK(wnc_recon_push(&r, 40u, &v) == WNC_OK);
+    CHECK(wnc_recon_push(&r, 50u, &v) == WNC_OK);
+    CHECK(wnc_recon_eval(&r, WNC_RECON_FOH, 55u, &out) == 0 && out == 3e38f);
+    CHECK(wnc_recon_eval(&r, WNC_RECON_LIN_DELAYED, 55u, &out) == 0 && out == 3e38f);
+    wt_seed(0x0badf00du);
+    for (trial = 0; trial < 50 * WT_SCALE; ++trial) {
+        const float p1 = (float)((int32_t)wt_below(2001u) - 1000) * 0.01f;
+        const float p2 = (float)((int32_t)wt_below(2001u) - 1000) * 0.01f;
+        const uint32_t dt = wt_below(11u);
+        int m;
+        CHECK(wnc_recon_init(&r, 1u, 10u) == WNC_OK);
+        CHECK(wnc_recon_init(&ref, 1u, 10u) == WNC_OK);
+        /* Two unused samples of any bit pattern before phi_{k-1}, phi_k (ZOH: three). */
+        v = bits_f32(wt_rand());
+        (void)wnc_recon_push(&r, 0u, &v);
+        v = bits_f32(wt_rand());
+        (void)wnc_recon_push(&r, 10u, &v);
+        v = 0.0f;
+        (void)wnc_recon_push(&ref, 0u, &v);
+        (void)wnc_recon_push(&ref, 10u, &v);
+        v = p1;
+        (void)wnc_recon_push(&r, 20u, &v);
+        (void)wnc_recon_push(&ref, 20u, &v);
+        v = p2;
+        (void)wnc_recon_push(&r, 30u, &v);
+        (void)wnc_recon_push(&ref, 30u, &v);
+        for (m = 0; m < 3; ++m) {
+            CHECK(wnc_recon_eval(&r, modes[m], 30u + dt, &out) == 0);
+            CHECK(wnc_recon_eval(&ref, modes[m], 30u + dt, &out_ref) == 0);
+            differ += (memcmp(&out, &out_ref, sizeof out) != 0) ? 1u : 0u;
+        }
+        CHECK(wnc_recon_eval(&r, WNC_RECON_ZOH, 30u + dt, &out) == 0 && out == p2);
+    }
+    CHECK(differ == 0u);
+}
+
 void test_recon(void)
 {
     test_formulas();
     test_vandermonde_precision();
     test_eval_matches_local();
     test_local_time();
+    test_unused_samples();
 }
