@@ -265,25 +265,61 @@ void wnc_dec_set_signing(wnc_dec_t *d, wnc_signing_t *signing)
     }
 }
 
-/* Verify the signature of the complete frame in d->buf; 1 if valid and newer. */
-static int signature_ok(wnc_dec_t *d, uint8_t plen)
+/* Verify the signature of the complete frame in d->buf and its timestamp against its stream's
+ * replay state. Returns the stream's index in d->signing->stream (n_streams: a new stream) and
+ * its timestamp in *ts, or -1 if the frame must be rejected. Changes nothing: signature_commit()
+ * records the frame once it is accepted. */
+static int signature_check(const wnc_dec_t *d, uint8_t plen, uint64_t *ts)
 {
+    const wnc_signing_t *sg = d->signing;
     uint8_t base = (uint8_t)(WNC_MAVLINK_HEADER_LEN + plen + 2u);
     uint8_t sig[6];
-    uint64_t ts = 0u;
+    uint8_t diff = 0u;
     uint8_t i;
-    if ((d->signing == NULL) || (d->signing->secret_key == NULL)) {
-        return 0;
+    *ts = 0u;
+    if ((sg == NULL) || (sg->secret_key == NULL)) {
+        return -1;
     }
     for (i = 0u; i < 6u; ++i) {
-        ts |= (uint64_t)d->buf[base + 1u + i] << (8u * i);
+        *ts |= (uint64_t)d->buf[base + 1u + i] << (8u * i);
     }
-    signature48(d->signing->secret_key, d->buf, (uint8_t)(base + 7u), sig);
-    if ((memcmp(sig, &d->buf[base + 7u], sizeof sig) != 0) || (ts <= d->signing->timestamp)) {
-        return 0;
+    signature48(sg->secret_key, d->buf, (uint8_t)(base + 7u), sig);
+    /* Constant time (no early exit): the time taken does not tell how many bytes matched. */
+    for (i = 0u; i < 6u; ++i) {
+        diff = (uint8_t)(diff | (sig[i] ^ d->buf[base + 7u + i]));
     }
-    d->signing->timestamp = ts;
-    return 1;
+    if (diff != 0u) {
+        return -1;
+    }
+    for (i = 0u; i < sg->n_streams; ++i) {
+        const wnc_sign_stream_t *st = &sg->stream[i];
+        if ((st->sysid == d->buf[HDR_SYSID]) && (st->compid == d->buf[HDR_COMPID]) &&
+            (st->link_id == d->buf[base])) {
+            return (*ts > st->timestamp) ? (int)i : -1;
+        }
+    }
+    if ((sg->n_streams >= WNC_SIGN_STREAMS) ||
+        (*ts + WNC_SIGN_NEW_STREAM_LIMIT < sg->timestamp)) {
+        return -1;
+    }
+    return (int)sg->n_streams;
+}
+
+/* Record an accepted signed frame of stream `idx` (from signature_check()) with timestamp ts. */
+static void signature_commit(wnc_dec_t *d, uint8_t plen, int idx, uint64_t ts)
+{
+    wnc_signing_t *sg = d->signing;
+    wnc_sign_stream_t *st = &sg->stream[idx];
+    if ((uint8_t)idx == sg->n_streams) {
+        st->sysid = d->buf[HDR_SYSID];
+        st->compid = d->buf[HDR_COMPID];
+        st->link_id = d->buf[WNC_MAVLINK_HEADER_LEN + plen + 2u];
+        sg->n_streams++;
+    }
+    st->timestamp = ts;
+    if (ts > sg->timestamp) {
+        sg->timestamp = ts;
+    }
 }
 #endif
 
@@ -346,6 +382,11 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
     uint8_t n_slots;
     uint8_t slot;
     uint8_t repeat;
+#if WNC_WITH_SIGNING
+    const int is_signed = (d->buf[HDR_INCOMPAT] & INCOMPAT_SIGNED) != 0u;
+    uint64_t ts = 0u;
+    int stream = -1;
+#endif
     d->state = (uint8_t)ST_IDLE;
     rx_crc = (uint16_t)((uint16_t)d->buf[WNC_MAVLINK_HEADER_LEN + plen] |
                         (uint16_t)((uint16_t)d->buf[WNC_MAVLINK_HEADER_LEN + plen + 1u] << 8));
@@ -354,8 +395,10 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
         return WNC_REJ_BAD_CRC;
     }
 #if WNC_WITH_SIGNING
-    if (((d->buf[HDR_INCOMPAT] & INCOMPAT_SIGNED) != 0u) ? !signature_ok(d, plen)
-                                                          : (d->signing != NULL)) {
+    if (is_signed) {
+        stream = signature_check(d, plen, &ts);
+    }
+    if (is_signed ? (stream < 0) : (d->signing != NULL)) {
         wnci_count(&d->cnt.bad_signature);
         return WNC_REJ_SIGNATURE;
     }
@@ -377,6 +420,11 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
         wnci_count(&d->cnt.slot_out_of_range);
         return WNC_REJ_SLOT_RANGE;
     }
+#if WNC_WITH_SIGNING
+    if (is_signed) { /* accepted: only now the replay state moves */
+        signature_commit(d, plen, stream, ts);
+    }
+#endif
     out->n_slots = n_slots;
     out->slot = slot;
     out->repeat = repeat;

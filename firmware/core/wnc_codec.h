@@ -83,13 +83,41 @@ typedef struct wnc_frame {
 } wnc_frame_t;
 
 #if WNC_WITH_SIGNING
-/** Signing parameters (WNC_WITH_SIGNING only). Caller-owned; the key is not copied. */
+#ifndef WNC_SIGN_STREAMS
+/**
+ * Signed streams (system id, component id, link id) whose replay state a decoder's signing
+ * parameters keep (MAVLink 2 signing: one timestamp per stream). Fixed-size table; when it is
+ * full, signed frames of further streams are rejected (counted in bad_signature) while the known
+ * streams go on: an entry is never evicted, because evicting one would reset its replay window.
+ * 4 covers a ground station and a spare; each entry is 16 B on the host (11 B on AVR).
+ */
+#define WNC_SIGN_STREAMS 4
+#endif
+#if (WNC_SIGN_STREAMS < 1) || (WNC_SIGN_STREAMS > 255)
+#error "WNC_SIGN_STREAMS must be 1..255"
+#endif
+/** A new stream's first timestamp may be at most this much older than the newest accepted
+ *  timestamp (10 us units: one minute, as the reference implementation's default). */
+#define WNC_SIGN_NEW_STREAM_LIMIT 6000000u
+
+/** Replay state of one signed stream (decoder). */
+typedef struct wnc_sign_stream {
+    uint64_t timestamp; /**< last accepted timestamp of the stream */
+    uint8_t sysid;      /**< MAVLink system id */
+    uint8_t compid;     /**< MAVLink component id */
+    uint8_t link_id;    /**< signing link id */
+} wnc_sign_stream_t;
+
+/** Signing parameters (WNC_WITH_SIGNING only). Caller-owned; the key is not copied. Zero
+ *  everything but the key (and, for the encoder, timestamp and link_id) before first use. */
 typedef struct wnc_signing {
     const uint8_t *secret_key; /**< 32-byte secret key */
     uint64_t timestamp;        /**< 48-bit timestamp in 10 us units since 2015-01-01 (encoder: value
                                     to send, incremented by the encoder after each frame; decoder:
-                                    last accepted timestamp, frames must be strictly newer) */
+                                    newest timestamp accepted on any stream, may be preset) */
     uint8_t link_id;           /**< MAVLink signing link id (encoder) */
+    uint8_t n_streams;         /**< decoder: entries of `stream` in use */
+    wnc_sign_stream_t stream[WNC_SIGN_STREAMS]; /**< decoder: per-stream replay state */
 } wnc_signing_t;
 #endif
 
@@ -153,9 +181,17 @@ void wnc_dec_init(wnc_dec_t *d);
 
 #if WNC_WITH_SIGNING
 /**
- * Require signatures: frames are accepted only if signed with signing->secret_key and a timestamp
- * newer than signing->timestamp (updated on acceptance). NULL: signed frames are rejected.
- * Cost: constant. Re-entrant for distinct decoders.
+ * Require signatures: a frame is accepted only if it is signed with signing->secret_key (the
+ * 48-bit signature compared in constant time), passes every check of wnc_dec_push(), and its
+ * timestamp is newer than the last accepted one of its stream (system id, component id, signing
+ * link id), as MAVLink 2 signing specifies. A stream not yet in signing->stream is added if the
+ * table has room and its timestamp is at most WNC_SIGN_NEW_STREAM_LIMIT older than
+ * signing->timestamp; otherwise the frame is rejected. The replay state (the stream's timestamp,
+ * a new entry, signing->timestamp = the newest accepted) changes only when the frame is accepted,
+ * i.e. after the range check: an authentic frame that is rejected for range changes nothing.
+ * NULL: signed frames are rejected. Several decoders may share one `signing` (one replay table).
+ * Cost: constant; a signed frame's verification also scans the WNC_SIGN_STREAMS entries.
+ * Re-entrant for distinct `signing`.
  */
 void wnc_dec_set_signing(wnc_dec_t *d, wnc_signing_t *signing);
 #endif

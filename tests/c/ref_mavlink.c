@@ -156,8 +156,8 @@ int main(void)
     mavlink_signing_t ref_tx;
     mavlink_signing_t ref_rx;
     mavlink_signing_streams_t streams;
-    wnc_signing_t core_tx = {key, 5000000u, 7u};
-    wnc_signing_t core_rx = {key, 0u, 0u};
+    wnc_signing_t core_tx = {key, 5000000u, 7u, 0u, {{0u, 0u, 0u, 0u}}};
+    wnc_signing_t core_rx = {key, 0u, 0u, 0u, {{0u, 0u, 0u, 0u}}};
     uint8_t a[MAVLINK_MAX_PACKET_LEN];
     uint8_t b[WNC_FRAME_MAX_LEN];
     size_t len = 0u;
@@ -184,6 +184,7 @@ int main(void)
         /* Signed: same key, link id and timestamp on both sides. (The reference tracks at most
          * 16 (sysid, compid, link) streams: start each trial with an empty table.) */
         memset(&streams, 0, sizeof streams);
+        core_rx.n_streams = 0u;
         ref_len = ref_encode(&f, &ref_tx, a);
         CHECK(wnc_encode_signed(&f, &core_tx, b, sizeof b, &len) == WNC_OK);
         CHECK(len == ref_len && memcmp(a, b, len) == 0);

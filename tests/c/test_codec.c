@@ -204,9 +204,9 @@ static void test_signing(void)
 {
     static const uint8_t key[32] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
     static const uint8_t other[32] = {9, 9, 9};
-    wnc_signing_t stx = {key, 1000u, 3u};
-    wnc_signing_t srx = {key, 0u, 0u};
-    wnc_signing_t sbad = {other, 0u, 0u};
+    wnc_signing_t stx = {key, 1000u, 3u, 0u, {{0u, 0u, 0u, 0u}}};
+    wnc_signing_t srx = {key, 0u, 0u, 0u, {{0u, 0u, 0u, 0u}}};
+    wnc_signing_t sbad = {other, 0u, 0u, 0u, {{0u, 0u, 0u, 0u}}};
     wnc_frame_t f;
     wnc_frame_t g;
     wnc_dec_t d;
@@ -237,6 +237,76 @@ static void test_signing(void)
     CHECK(feed(&d, buf, len, &g, &frames) == WNC_REJ_SIGNATURE);
     CHECK(d.cnt.bad_signature == 3u);
 }
+
+/* One signed frame of stream (sysid, link) with timestamp ts and n_slots (0: out of range) through
+ * a fresh decoder sharing `rx`; returns wnc_dec_push()'s last code. */
+static int signed_one(wnc_signing_t *rx, uint8_t sysid, uint8_t link, uint64_t ts, uint8_t n_slots,
+                      int flip)
+{
+    static const uint8_t key[32] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+    wnc_signing_t tx = {key, 0u, 0u, 0u, {{0u, 0u, 0u, 0u}}};
+    wnc_frame_t f;
+    wnc_frame_t g;
+    wnc_dec_t d;
+    uint8_t buf[WNC_FRAME_MAX_LEN];
+    size_t len = 0u;
+    int frames;
+    memset(&f, 0, sizeof f);
+    f.kind = WNC_FRAME_SLOT;
+    f.n_slots = n_slots;
+    f.sysid = sysid;
+    f.compid = 1u;
+    tx.timestamp = ts;
+    tx.link_id = link;
+    CHECK(wnc_encode_signed(&f, &tx, buf, sizeof buf, &len) == WNC_OK);
+    if (flip == 1) {
+        buf[len - 6u] ^= 0x80u; /* first signature byte */
+    } else if (flip == 2) {
+        buf[len - 1u] ^= 0x01u; /* last signature byte */
+    }
+    wnc_dec_init(&d);
+    wnc_dec_set_signing(&d, rx);
+    return feed(&d, buf, len, &g, &frames);
+}
+
+/* Issue 12 item 5: replay state per (sysid, compid, link id) stream in a fixed table; the
+ * timestamp moves only for an accepted frame (not for an authentic frame rejected for range);
+ * every signature byte is compared. */
+static void test_signing_streams(void)
+{
+    static const uint8_t key[32] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+    wnc_signing_t rx = {key, 0u, 0u, 0u, {{0u, 0u, 0u, 0u}}};
+    uint8_t k;
+    CHECK(signed_one(&rx, 1u, 0u, 1000u, 2u, 0) == 1);
+    /* Another stream may be older than the newest accepted timestamp (within one minute). */
+    CHECK(signed_one(&rx, 2u, 0u, 500u, 2u, 0) == 1);
+    CHECK(rx.n_streams == 2u && rx.timestamp == 1000u);
+    CHECK(signed_one(&rx, 2u, 0u, 500u, 2u, 0) == WNC_REJ_SIGNATURE); /* replay */
+    CHECK(signed_one(&rx, 1u, 0u, 1000u, 2u, 0) == WNC_REJ_SIGNATURE); /* replay */
+    /* The link id is part of the stream: same system, other link, same timestamp. */
+    CHECK(signed_one(&rx, 1u, 9u, 1000u, 2u, 0) == 1);
+    CHECK(rx.n_streams == 3u);
+    /* Authentic but out of range: rejected for range, replay state unchanged. */
+    CHECK(signed_one(&rx, 1u, 0u, 3000u, 0u, 0) == WNC_REJ_SLOT_RANGE);
+    CHECK(rx.timestamp == 1000u && rx.stream[0].timestamp == 1000u);
+    CHECK(signed_one(&rx, 1u, 0u, 2000u, 2u, 0) == 1);
+    CHECK(rx.stream[0].timestamp == 2000u && rx.timestamp == 2000u);
+    /* A flipped first or last signature byte: rejected, state unchanged. */
+    CHECK(signed_one(&rx, 1u, 0u, 2500u, 2u, 1) == WNC_REJ_SIGNATURE);
+    CHECK(signed_one(&rx, 1u, 0u, 2500u, 2u, 2) == WNC_REJ_SIGNATURE);
+    CHECK(rx.stream[0].timestamp == 2000u);
+    /* A new stream more than a minute older than the newest timestamp: rejected. */
+    rx.timestamp = 2000u + WNC_SIGN_NEW_STREAM_LIMIT + 1u;
+    CHECK(signed_one(&rx, 7u, 0u, 2000u, 2u, 0) == WNC_REJ_SIGNATURE);
+    CHECK(signed_one(&rx, 7u, 0u, 2001u, 2u, 0) == 1);
+    /* Fill the table: a further stream is rejected, the known ones go on. */
+    for (k = 0u; rx.n_streams < WNC_SIGN_STREAMS; ++k) {
+        CHECK(signed_one(&rx, (uint8_t)(100u + k), 0u, rx.timestamp, 2u, 0) == 1);
+    }
+    CHECK(signed_one(&rx, 200u, 0u, rx.timestamp + 1u, 2u, 0) == WNC_REJ_SIGNATURE);
+    CHECK(rx.n_streams == WNC_SIGN_STREAMS);
+    CHECK(signed_one(&rx, 1u, 0u, 2001u, 2u, 0) == 1);
+}
 #endif
 
 void test_codec(void)
@@ -245,5 +315,6 @@ void test_codec(void)
     test_rejections();
 #if WNC_WITH_SIGNING
     test_signing();
+    test_signing_streams();
 #endif
 }

@@ -133,9 +133,9 @@ static void fuzz_chunked_equals_bytewise(void)
 #if WNC_WITH_SIGNING
     /* Signed frames too: both decoders verify them, each with its own timestamp state. */
     static const uint8_t key[32] = {9, 8, 7, 6, 5, 4, 3, 2, 1};
-    wnc_signing_t stx = {key, 5000u, 1u};
-    wnc_signing_t s_one = {key, 0u, 0u};
-    wnc_signing_t s_many = {key, 0u, 0u};
+    wnc_signing_t stx = {key, 5000u, 1u, 0u, {{0u, 0u, 0u, 0u}}};
+    wnc_signing_t s_one = {key, 0u, 0u, 0u, {{0u, 0u, 0u, 0u}}};
+    wnc_signing_t s_many = {key, 0u, 0u, 0u, {{0u, 0u, 0u, 0u}}};
     uint32_t signed_ok = 0u; /* trials in which a signed frame was accepted */
 #endif
     for (trial = 0u; trial < trials; ++trial) {
@@ -173,6 +173,8 @@ static void fuzz_chunked_equals_bytewise(void)
 #if WNC_WITH_SIGNING
         s_one.timestamp = 0u;
         s_many.timestamp = 0u;
+        s_one.n_streams = 0u; /* random sysids: each trial starts with an empty stream table */
+        s_many.n_streams = 0u;
         wnc_dec_set_signing(&one, &s_one);
         wnc_dec_set_signing(&many, &s_many);
 #endif
@@ -203,7 +205,8 @@ static void fuzz_chunked_equals_bytewise(void)
         CHECK(!mismatch);
         CHECK(memcmp(&one.cnt, &many.cnt, sizeof one.cnt) == 0);
 #if WNC_WITH_SIGNING
-        CHECK(s_one.timestamp == s_many.timestamp);
+        CHECK(s_one.timestamp == s_many.timestamp && s_one.n_streams == s_many.n_streams);
+        CHECK(memcmp(s_one.stream, s_many.stream, sizeof s_one.stream) == 0);
         signed_ok += (s_one.timestamp > 0u) ? 1u : 0u;
 #endif
         CHECK(one.state == many.state && one.idx == many.idx);
