@@ -61,6 +61,11 @@ int wnc_app_set_output_units(wnc_app_t *app, const float gain[WNC_APP_N_COMMANDS
     if (!app || !gain || !offset || app->cnt.ticks != 0u) return WNC_E_ARG;
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
         if (!finite_f(gain[i]) || !(gain[i] > 0.0f) || !finite_f(offset[i])) return WNC_E_ARG;
+        /* The limits in output units must be finite too (gain 1e38 on a range of 10 is inf). */
+        if (!finite_f(gain[i] * cmd_min[i] + offset[i]) ||
+            !finite_f(gain[i] * cmd_max[i] + offset[i])) {
+            return WNC_E_ARG;
+        }
     }
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
         app->out_gain[i] = gain[i];

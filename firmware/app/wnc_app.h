@@ -88,8 +88,9 @@ int wnc_app_init(wnc_app_t *app, uint32_t now);
  * limits and safe values are converted with the same map (gain > 0 keeps their order). After
  * wnc_app_init() the units are SI (gain 1, offset 0).
  * @pre app initialised, no tick run yet (cnt.ticks == 0): the history is in the old units.
- * @return WNC_OK; WNC_E_ARG if a pointer is NULL, a tick has run, or a gain is not a finite
- *         positive number or an offset not finite (nothing changed).
+ * @return WNC_OK; WNC_E_ARG if a pointer is NULL, a tick has run, a gain is not a finite
+ *         positive number, an offset not finite, or a converted limit overflows to inf (nothing
+ *         changed).
  */
 int wnc_app_set_output_units(wnc_app_t *app, const float gain[WNC_APP_N_COMMANDS],
                              const float offset[WNC_APP_N_COMMANDS]);

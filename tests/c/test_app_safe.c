@@ -106,8 +106,30 @@ static float from_bits(uint32_t u)
     return f;
 }
 
+/* Output units whose limits overflow to inf are refused (found by tests/fuzz/fuzz_app.c: the
+ * saturation then let inf through). */
+static void units_overflow(void)
+{
+    static wnc_app_t app;
+    float gain[WNC_APP_N_COMMANDS];
+    float offset[WNC_APP_N_COMMANDS];
+    uint8_t i;
+    CHECK(wnc_app_init(&app, 0u) == WNC_OK);
+    for (i = 0u; i < WNC_APP_N_COMMANDS; ++i) {
+        gain[i] = 1.0f;
+        offset[i] = 0.0f;
+    }
+    CHECK(wnc_app_set_output_units(&app, gain, offset) == WNC_OK);
+    gain[0] = from_bits(0x7F7FFFFFu); /* FLT_MAX */
+    offset[0] = gain[0];
+    CHECK(cmd_max[0] > 0.0f); /* so FLT_MAX * max + FLT_MAX overflows */
+    CHECK(wnc_app_set_output_units(&app, gain, offset) == WNC_E_ARG);
+    CHECK(app.out_gain[0] == 1.0f && app.out_max[0] == cmd_max[0]); /* nothing changed */
+}
+
 void test_app_safe(void)
 {
+    units_overflow();
     run_with(from_bits(0x7FC00000u), 0u);                              /* NaN */
     run_with(from_bits(0x7F800000u), (uint8_t)(WNC_APP_N_COMMANDS - 1u)); /* +inf */
     run_with(from_bits(0xFF800000u), 0u);                              /* -inf */
