@@ -19,7 +19,8 @@ CORE_TEST_INC := $(CORE_INC) -I$(CORE_B) -Itests/c -DWNC_CONFIG_HEADER='"wnc_tes
 # Application suites (tests/c/test_app_*.c) need a node configuration: built apart (test-c-app).
 APP_TEST_SRCS := $(wildcard tests/c/test_app_*.c)
 CORE_TEST_SRCS := $(filter-out $(APP_TEST_SRCS),$(wildcard tests/c/test_*.c))
-CORE_TEST_HDRS := tests/c/wnc_test.h tests/c/wnc_test_config.h $(CORE_B)/wnc_vectors.h
+CORE_TEST_HDRS := tests/c/wnc_test.h tests/c/wnc_test_config.h tests/c/wnc_test_dec.h \
+                  $(CORE_B)/wnc_vectors.h
 CORE_VECTORS  := tests/vectors/frames.json
 
 # Host: -O2, PIC for the shared library.
@@ -99,7 +100,7 @@ $(CORE_B)/host/wnc_tests_maxcfg: $(CORE_SRCS) $(CORE_HDRS) $(CORE_TEST_SRCS) $(C
 # Cross-check against the reference MAVLink C library generated from wnc.xml (host only: it uses
 # the generated helpers' global channel state), signed and unsigned frames.
 $(CORE_B)/host/ref_mavlink: tests/c/ref_mavlink.c $(CORE_SRCS) $(CORE_HDRS) tests/c/wnc_test.h \
-    tests/c/wnc_test_config.h $(MAVLINK_STAMP)
+    tests/c/wnc_test_config.h tests/c/wnc_ref_mavlink.h $(MAVLINK_STAMP)
 	@mkdir -p $(@D)
 	gcc $(CORE_SAN_CFLAGS) -DWNC_WITH_SIGNING=1 $(CORE_SRCS) $< -o $@
 

@@ -14,21 +14,7 @@
 #include "wnc_codec.h"
 #include "wnc_test.h"
 
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#pragma GCC diagnostic ignored "-Wpedantic"
-#pragma GCC diagnostic ignored "-Wcast-align"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wfloat-conversion"
-#pragma GCC diagnostic ignored "-Wdouble-promotion"
-#endif
-#include "wnc/mavlink.h"
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
+#include "wnc_ref_mavlink.h"
 
 #if !WNC_WITH_SIGNING
 #error "ref_mavlink.c is built with -DWNC_WITH_SIGNING=1"
@@ -128,26 +114,6 @@ static int core_parse(const uint8_t *b, size_t n, wnc_signing_t *sign, wnc_frame
         }
     }
     return got;
-}
-
-static int same_fields(const wnc_frame_t *f, const mavlink_message_t *m)
-{
-    if (m->sysid != f->sysid || m->compid != f->compid || m->seq != f->seq) {
-        return 0;
-    }
-    if (f->kind == WNC_FRAME_SLOT) {
-        float v = mavlink_msg_wnc_slot_get_value(m);
-        return m->msgid == MAVLINK_MSG_ID_WNC_SLOT &&
-               mavlink_msg_wnc_slot_get_cycle(m) == f->cycle && memcmp(&v, &f->value, 4) == 0 &&
-               mavlink_msg_wnc_slot_get_link_id(m) == f->link_id &&
-               mavlink_msg_wnc_slot_get_slot(m) == f->slot &&
-               mavlink_msg_wnc_slot_get_repeat(m) == f->repeat &&
-               mavlink_msg_wnc_slot_get_n_slots(m) == f->n_slots;
-    }
-    return m->msgid == MAVLINK_MSG_ID_WNC_DONE && mavlink_msg_wnc_done_get_cycle(m) == f->cycle &&
-           mavlink_msg_wnc_done_get_link_id(m) == f->link_id &&
-           mavlink_msg_wnc_done_get_repeat(m) == f->repeat &&
-           mavlink_msg_wnc_done_get_n_slots(m) == f->n_slots;
 }
 
 int main(void)

@@ -9,15 +9,7 @@
 #include "wnc_codec.h"
 #include "wnc_rx.h"
 #include "wnc_test.h"
-
-static uint32_t rejections(const wnc_dec_counters_t *c)
-{
-    uint32_t n = c->bad_crc + c->bad_length + c->unknown_id + c->slot_out_of_range + c->bad_incompat;
-#if WNC_WITH_SIGNING
-    n += c->bad_signature;
-#endif
-    return n;
-}
+#include "wnc_test_dec.h"
 
 static void random_frame(wnc_frame_t *f)
 {
