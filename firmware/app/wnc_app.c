@@ -61,6 +61,11 @@ int wnc_app_set_output_units(wnc_app_t *app, const float gain[WNC_APP_N_COMMANDS
     if (!app || !gain || !offset || app->cnt.ticks != 0u) return WNC_E_ARG;
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
         if (!finite_f(gain[i]) || !(gain[i] > 0.0f) || !finite_f(offset[i])) return WNC_E_ARG;
+        /* The limits in output units must be finite too (gain 1e38 on a range of 10 is inf). */
+        if (!finite_f(gain[i] * cmd_min[i] + offset[i]) ||
+            !finite_f(gain[i] * cmd_max[i] + offset[i])) {
+            return WNC_E_ARG;
+        }
     }
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
         app->out_gain[i] = gain[i];
@@ -101,13 +106,13 @@ int wnc_app_on_bytes(wnc_app_t *app, uint8_t stream, uint32_t now, const uint8_t
     wnc_demux_t *m = &app->demux[stream];
     for (size_t i = 0; i < n; i++) {
         wnc_route_t r = wnc_demux_push(m, bytes[i]);
-        if (r == WNC_ROUTE_RADIO && m->pos >= 3u && m->need <= 255u && m->pos < m->need) {
+        if (r == WNC_ROUTE_RADIO && m->pos >= 3u && m->pos < m->need) {
             /* From the third byte on (length and signing flag read), the rest of this radio
              * frame is radio too: skip the per-byte demultiplexer for it, advancing its state as
              * wnc_demux_push() would (tests/c/test_app_demux.c checks the equivalence). */
             size_t rest = (size_t)(m->need - m->pos);
             if (rest > n - 1u - i) rest = n - 1u - i;
-            m->pos = (uint8_t)(m->pos + rest);
+            m->pos = (uint16_t)(m->pos + rest);
             if (m->pos >= m->need) m->pos = 0;
             i += rest;
             continue;
@@ -129,7 +134,7 @@ int wnc_app_on_bytes(wnc_app_t *app, uint8_t stream, uint32_t now, const uint8_t
                 for (size_t j = 1u; j <= rest; j++) {
                     if (wnc_bench_dec_push(&app->bench, bytes[i + j], &f)) on_bench_frame(app, &f);
                 }
-                m->pos = (uint8_t)(m->pos + rest);
+                m->pos = (uint16_t)(m->pos + rest);
                 if (m->pos >= m->need) m->pos = 0;
                 i += rest;
                 run = i + 1u;
@@ -151,7 +156,8 @@ float wnc_app_scale_adc(uint8_t i, uint16_t counts) {
     return i < WNC_APP_N_MEASURED ? adc_offset[i] + adc_scale[i] * (float)counts : 0.0f;
 }
 
-/* u clipped to [lo, hi]; NaN gives lo. */
+/* u clipped to [lo, hi]; NaN gives lo (the downlink never reconstructs from a non-finite
+ * sample; wnc_app_pwm_duty() may be given one). */
 static float clip(float u, float lo, float hi) {
     if (!(u >= lo)) return lo;
     return u > hi ? hi : u;
@@ -180,18 +186,23 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now) {
     if (!app) return 1;
     wnc_rx_out_t out;
     if (wnc_rx_tick(&app->rx, now, &out) == 1) {
-        if (out.flags & WNC_RX_FLAG_COMPLETE) {
-            float v[WNC_APP_N_COMMANDS];
-            for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
-                /* Samples far outside the range (a ground sending 1e37) are brought into a wide
-                 * band first, so that neither the conversion to output units nor the
-                 * interpolation overflows to inf (inf - inf would then be NaN, saturated to
-                 * min instead of max). Inside the band nothing changes (NaN stays NaN). */
-                float x = out.value[i];
-                if (x > app->sample_hi[i]) x = app->sample_hi[i];
-                if (x < app->sample_lo[i]) x = app->sample_lo[i];
-                v[i] = app->out_gain[i] * x + app->out_offset[i];
+        uint8_t good = (out.flags & WNC_RX_FLAG_COMPLETE) != 0u;
+        float v[WNC_APP_N_COMMANDS];
+        for (uint8_t i = 0; good && i < WNC_APP_N_COMMANDS; i++) {
+            /* A non-finite command (NaN, +-inf) makes the cycle a bad one, like an incomplete
+             * cycle: not reconstructed, and the outputs go safe (wnc_app.h). Finite samples far
+             * outside the range (a ground sending 1e37) are brought into a wide band, so that
+             * neither the conversion to output units nor the interpolation overflows to inf. */
+            float x = out.value[i];
+            if (!finite_f(x)) {
+                app->cnt.bad_commands++;
+                good = 0u;
             }
+            if (x > app->sample_hi[i]) x = app->sample_hi[i];
+            if (x < app->sample_lo[i]) x = app->sample_lo[i];
+            v[i] = app->out_gain[i] * x + app->out_offset[i];
+        }
+        if (good) {
             (void)wnc_recon_push(&app->recon, out.t_release, v);
             app->t_last_complete = out.t_release;
             app->have_complete = 1u;

@@ -13,7 +13,9 @@
  * demultiplexer routes whole frames by their start byte and length field.
  *
  * Decoder guarantees for untrusted bytes: constant work per byte, no out-of-bounds access; a frame
- * is returned only with a valid CRC and dlc <= 8; everything else is counted.
+ * is returned only with a valid CRC and dlc <= 8; everything else is counted. A frame with
+ * dlc > 8 is 5 bytes long for the decoder and the demultiplexer alike (start, id, dlc and one
+ * byte), so the two never disagree on where the next frame starts.
  */
 #ifndef WNC_BENCH_H
 #define WNC_BENCH_H
@@ -42,7 +44,7 @@ typedef struct wnc_bench_dec {
     uint8_t idx;
     uint32_t frames_ok;  /**< frames returned */
     uint32_t bad_crc;    /**< frames with a CRC mismatch */
-    uint32_t bad_length; /**< dlc > 8 */
+    uint32_t bad_length; /**< dlc > 8 (5 bytes consumed) */
 } wnc_bench_dec_t;
 
 /** Reset a decoder and its counters. */
@@ -70,13 +72,18 @@ typedef enum wnc_route {
 /** Demultiplexer state; caller-owned; zero-initialise. */
 typedef struct wnc_demux {
     uint8_t route;     /**< route of the frame in progress */
-    uint8_t pos;       /**< bytes of the current frame seen */
+    uint16_t pos;      /**< bytes of the current frame seen (a MAVLink 2 frame has up to 280) */
     uint16_t need;     /**< total length of the current frame (0: not yet known) */
     uint8_t incompat;  /**< MAVLink incompat flags of the current frame */
     uint32_t dropped;  /**< bytes outside frames */
 } wnc_demux_t;
 
-/** Route one byte (frames are recognised by start byte and length; constant work). */
+/**
+ * Route one byte (frames are recognised by start byte and length; constant work). A MAVLink 2
+ * frame (0xFD) is routed whole by its declared length, 10 + len + 2 (+ 13 if incompat bit 0,
+ * signed): up to 280 bytes, none of which is ever routed to the bench decoder, whatever it holds.
+ * A bench frame is 5 + dlc bytes, or 5 if dlc > 8 (as wnc_bench_dec_push() counts it).
+ */
 wnc_route_t wnc_demux_push(wnc_demux_t *m, uint8_t byte);
 
 /** Pack two little-endian IEEE-754 float32 into 8 bytes (the bench signal layout). */

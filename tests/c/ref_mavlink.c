@@ -14,21 +14,7 @@
 #include "wnc_codec.h"
 #include "wnc_test.h"
 
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#pragma GCC diagnostic ignored "-Wpedantic"
-#pragma GCC diagnostic ignored "-Wcast-align"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wfloat-conversion"
-#pragma GCC diagnostic ignored "-Wdouble-promotion"
-#endif
-#include "wnc/mavlink.h"
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
+#include "wnc_ref_mavlink.h"
 
 #if !WNC_WITH_SIGNING
 #error "ref_mavlink.c is built with -DWNC_WITH_SIGNING=1"
@@ -130,34 +116,14 @@ static int core_parse(const uint8_t *b, size_t n, wnc_signing_t *sign, wnc_frame
     return got;
 }
 
-static int same_fields(const wnc_frame_t *f, const mavlink_message_t *m)
-{
-    if (m->sysid != f->sysid || m->compid != f->compid || m->seq != f->seq) {
-        return 0;
-    }
-    if (f->kind == WNC_FRAME_SLOT) {
-        float v = mavlink_msg_wnc_slot_get_value(m);
-        return m->msgid == MAVLINK_MSG_ID_WNC_SLOT &&
-               mavlink_msg_wnc_slot_get_cycle(m) == f->cycle && memcmp(&v, &f->value, 4) == 0 &&
-               mavlink_msg_wnc_slot_get_link_id(m) == f->link_id &&
-               mavlink_msg_wnc_slot_get_slot(m) == f->slot &&
-               mavlink_msg_wnc_slot_get_repeat(m) == f->repeat &&
-               mavlink_msg_wnc_slot_get_n_slots(m) == f->n_slots;
-    }
-    return m->msgid == MAVLINK_MSG_ID_WNC_DONE && mavlink_msg_wnc_done_get_cycle(m) == f->cycle &&
-           mavlink_msg_wnc_done_get_link_id(m) == f->link_id &&
-           mavlink_msg_wnc_done_get_repeat(m) == f->repeat &&
-           mavlink_msg_wnc_done_get_n_slots(m) == f->n_slots;
-}
-
 int main(void)
 {
     static const uint8_t key[32] = {0x10, 0x32, 0x54, 0x76, 0x98, 0xba, 0xdc, 0xfe, 1, 2, 3};
     mavlink_signing_t ref_tx;
     mavlink_signing_t ref_rx;
     mavlink_signing_streams_t streams;
-    wnc_signing_t core_tx = {key, 5000000u, 7u};
-    wnc_signing_t core_rx = {key, 0u, 0u};
+    wnc_signing_t core_tx = {key, 5000000u, 7u, 0u, {{0u, 0u, 0u, 0u}}};
+    wnc_signing_t core_rx = {key, 0u, 0u, 0u, {{0u, 0u, 0u, 0u}}};
     uint8_t a[MAVLINK_MAX_PACKET_LEN];
     uint8_t b[WNC_FRAME_MAX_LEN];
     size_t len = 0u;
@@ -184,6 +150,7 @@ int main(void)
         /* Signed: same key, link id and timestamp on both sides. (The reference tracks at most
          * 16 (sysid, compid, link) streams: start each trial with an empty table.) */
         memset(&streams, 0, sizeof streams);
+        core_rx.n_streams = 0u;
         ref_len = ref_encode(&f, &ref_tx, a);
         CHECK(wnc_encode_signed(&f, &core_tx, b, sizeof b, &len) == WNC_OK);
         CHECK(len == ref_len && memcmp(a, b, len) == 0);
