@@ -105,6 +105,10 @@ def build_probes(tmp: Path) -> list[Probe]:
     """
     main_c = tmp / "main.c"
     main_c.write_text(_C_MAIN)
+    fuzz_c = tmp / "fuzz.c"  # libFuzzer brings its own main()
+    fuzz_c.write_text("#include <stddef.h>\n#include <stdint.h>\n"
+                      "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) "
+                      "{ return (int)(n && d[0]); }\n")
     cc = shlex.split(make_var("CC"))
     core = _sources("firmware/core/*.c")
     app = _sources("firmware/app/*.c")
@@ -149,6 +153,12 @@ def build_probes(tmp: Path) -> list[Probe]:
         Probe("PIC32 images",
               (mips_cc, *_flags("PIC32_CFLAGS"), cfg, "-M", "-MG", "firmware/pic32/bsp_pic32.c",
                "firmware/pic32/string.c", *app, *core), "deps"),
+        Probe("fuzzers (clang, libFuzzer)",
+              (make_var("FUZZ_CC"), *_flags("FUZZ_WARN"), *_flags("FUZZ_SAN"),
+               *_flags("FUZZ_INC"), "-M", "-MG", "tests/fuzz/fuzz_decoder.c", *core), "deps"),
+        Probe("fuzzer link (libFuzzer and sanitizer runtimes)",
+              (make_var("FUZZ_CC"), "-fsanitize=fuzzer,address,undefined",
+               str(fuzz_c), trace, "-o", str(tmp / "fuzz")), "trace"),
         Probe("PIC32 image link (libgcc)",
               (mips_cc, *_flags("PIC32_ARCH"), "-nostdlib", "-static", "-no-pie",
                "-Wl,--unresolved-symbols=ignore-all", str(main_c), "-lgcc", trace,
@@ -161,7 +171,8 @@ def tool_files() -> dict[str, str]:
     files: dict[str, str] = {}
     tools = [make_var("CC"), make_var("CORE_AVR_CC"), make_var("CORE_MIPS_CC"), "avr-objcopy",
              "avr-size", "avr-nm", "mipsel-linux-gnu-objcopy", "mipsel-linux-gnu-size",
-             "qemu-mipsel", "avrdude", "pkg-config", "simavr", "make"]
+             "qemu-mipsel", "avrdude", "pkg-config", "simavr", "make", make_var("FUZZ_CC"),
+             make_var("FUZZ_PROFDATA"), make_var("FUZZ_COV")]
     for tool in tools:
         path = shutil.which(shlex.split(tool)[0])
         assert path is not None, f"{tool} is not on PATH (make doctor says how to install it)"
