@@ -125,6 +125,7 @@ class PtyBoard:
         names = [m.name for m in self.cfg.measured]
         values = [0.0] * len(names)
         n_frames = (len(names) + 1) // 2
+        last_k, pending = -1, False
         while not self._stop.is_set():
             msg = self._bus.recv(timeout=_POLL_S)
             if msg is None:
@@ -132,12 +133,24 @@ class PtyBoard:
             k = msg.arbitration_id - BENCH_SENSOR_BASE_ID
             if not 0 <= k < n_frames:
                 continue
+            if k <= last_k and pending:  # a new update began before the last frame came
+                self._sensors_in(values)
             sig = self._db.get_message_by_frame_id(msg.arbitration_id).decode(bytes(msg.data))
             for j in range(2):
                 if 2 * k + j < len(names):
                     values[2 * k + j] = float(sig[names[2 * k + j]])
-            with self._node_lock:  # each frame updates its signals (wnc_app.c on_bench_frame)
-                self.node.sensors_in(values)
+            last_k, pending = k, True
+            # One update's frames go to the board together, at its last frame: on the board
+            # they arrive within ~0.3 ms (three frames at 1 Mbit/s), while this thread receives
+            # them with the host scheduler's jitter (milliseconds inside a large test process),
+            # which would let board ticks fall between them far more often than on the bus.
+            if k == n_frames - 1:
+                self._sensors_in(values)
+                pending = False
+
+    def _sensors_in(self, values: list[float]) -> None:
+        with self._node_lock:
+            self.node.sensors_in(values)
 
     def _run(self) -> None:
         t0 = time.monotonic()
