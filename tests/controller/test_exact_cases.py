@@ -1,8 +1,14 @@
 """Delay-system analysis against exact answers (issue 14): Lambert W, closed-form crossing sets,
 the five failures A–E as printed in the issue, and a seeded random campaign.
 
-Not included: the Haag–Münz–Allgöwer (2009) examples — their matrices could not be
-reconstructed reliably here, so no reference values are claimed for them.
+The Haag–Münz–Allgöwer (2009) paper is not available here, so its example matrices could not be
+reconstructed reliably and no values are claimed for them. In their place: the 2 × 2 benchmark
+systems such comparisons of delay-stability tests use (Gu, Kharitonov & Chen, *Stability of
+Time-Delay Systems*, 2003: the delay-margin example with τ* ≈ 6.1725 and the stability window
+(0.10017, 1.7178)), each against a closed form computed here independently of the library, and a
+loop with two stability windows (root counting by the crossing directions, Cooke & van den
+Driessche 1986), which found a silent wrong answer: the design's stable-window search lost every
+window after the first unstable stretch.
 
 The campaign here is small (runtime in `make test`); `make bench-controller-campaign` runs the
 same checks on ≥ 2 000 cases (bench/controller/bench_campaign.py, figures in
@@ -29,6 +35,7 @@ from ground.controller.delay_margin import (
     delay_margin_report,
     spectral_abscissa,
 )
+from ground.controller.design.crane import stable_delay_windows
 from ground.controller.hinf import hinf_norm, system_frequency_grid
 
 #: Lambert W branches used for the exact scalar root sets (the rightmost root is on branch 0,
@@ -169,6 +176,92 @@ def test_second_order_closed_form(k: float, c: float) -> None:
     m = delay_margin_report(A0, A1)
     assert m.tau_s == pytest.approx(pd_double_integrator_margin(k, c), rel=1e-11)
     assert set(m.by_method) == {"sweep", "kronecker"}
+
+
+# ----------------------------------------------------------------------------- benchmarks
+def second_order_windows(
+    a: float, b: float, c: float, d: float, tau_max_s: float
+) -> list[tuple[float, float]]:
+    """Stable delay windows of ``s² + a s + b + (c s + d) e^{−sτ} = 0`` by root counting.
+
+    Independent of the library: with ``P(s) = s² + a s + b`` and ``Q(s) = c s + d``, a root
+    reaches ``s = jω`` iff ``F(x) = |P(j√x)|² − |Q(j√x)|² = x² + (a² − c² − 2b) x + b² − d²``
+    vanishes at ``x = ω²``; the delays follow from the phase of ``e^{−jωτ} = −P/Q``, every
+    period ``2π/ω``; the pair crosses to the right iff ``F'(ω²) > 0`` (Cooke & van den Driessche,
+    J. Math. Anal. Appl. 1986). Starting from the right-half-plane count at τ = 0 (Routh for
+    ``s² + (a + c)s + b + d``), each crossing changes the count by ±2.
+    """
+    events: list[tuple[float, int]] = []
+    for x in np.roots([1.0, a * a - c * c - 2.0 * b, b * b - d * d]):
+        if abs(x.imag) > 1e-12 or x.real <= 0.0:
+            continue
+        w = float(np.sqrt(x.real))
+        z = -complex(b - w * w, a * w) / complex(d, c * w)  # = e^{−jωτ}
+        tau0 = float(np.mod(-np.angle(z), 2.0 * np.pi) / w)
+        direction = 2 if 2.0 * x.real + a * a - c * c - 2.0 * b > 0.0 else -2
+        k = 0
+        while tau0 + k * 2.0 * np.pi / w < tau_max_s:
+            events.append((tau0 + k * 2.0 * np.pi / w, direction))
+            k += 1
+    a0, b0 = a + c, b + d
+    count = 0 if (a0 > 0.0 and b0 > 0.0) else (1 if b0 < 0.0 else 2)
+    windows: list[tuple[float, float]] = []
+    start = 0.0 if count == 0 else None
+    for tau, step in sorted(events):
+        count += step
+        if count == 0 and start is None:
+            start = tau
+        elif count != 0 and start is not None:
+            windows.append((start, tau))
+            start = None
+    if start is not None:
+        windows.append((start, tau_max_s))
+    return windows
+
+
+def companion(a: float, b: float, c: float, d: float) -> tuple[np.ndarray, np.ndarray]:
+    """``A0``, ``A1`` of ``x'' + a x' + b x + c x'(t − τ) + d x(t − τ) = 0``."""
+    return np.array([[0.0, 1.0], [-b, -a]]), np.array([[0.0, 0.0], [-d, -c]])
+
+
+def test_benchmark_delay_margin_6_1725() -> None:
+    # ẋ = [[−2, 0], [0, −0.9]] x + [[−1, 0], [−1, −1]] x(t − τ): the triangular structure makes
+    # the characteristic function (s + 2 + e^{−sτ})(s + 0.9 + e^{−sτ}), two scalar factors.
+    A0 = [[-2.0, 0.0], [0.0, -0.9]]
+    A1 = [[-1.0, 0.0], [-1.0, -1.0]]
+    exact = min(scalar_margin(-2.0, -1.0), scalar_margin(-0.9, -1.0))
+    assert 6.1725 <= exact < 6.1726  # the literature prints four digits, truncated
+    m = delay_margin_report(A0, A1)
+    assert m.tau_s == pytest.approx(exact, rel=1e-12) and not m.warnings
+    assert set(m.by_method) == {"sweep", "kronecker"}
+
+
+def test_benchmark_stability_window() -> None:
+    # ẋ = [[0, 1], [−2, 0.1]] x + [[0, 0], [1, 0]] x(t − τ): unstable without delay, stable only
+    # for τ ∈ (0.10017, 1.7178) (s² − 0.1 s + 2 − e^{−sτ}).
+    a, b, c, d = -0.1, 2.0, 0.0, -1.0
+    A0, A1 = companion(a, b, c, d)
+    exact = second_order_windows(a, b, c, d, 12.0)
+    assert len(exact) == 1
+    lo, hi = exact[0]
+    assert 0.10016 <= lo < 0.10017 + 1e-5 and 1.7178 <= hi < 1.7179  # printed digits, truncated
+    assert delay_margin_report(A0, A1).tau_s == 0.0  # unstable at τ = 0: no margin
+    got = stable_delay_windows(A0, A1, 12.0)
+    np.testing.assert_allclose(np.array(got), np.array(exact), rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "c", "d"), [(0.25, 2.33, 0.226, 0.835), (0.1, 4.0, 0.05, 1.5), (0.2, 1.0, 0.1, 0.6)]
+)
+def test_every_stability_window_found(a: float, b: float, c: float, d: float) -> None:
+    A0, A1 = companion(a, b, c, d)
+    exact = second_order_windows(a, b, c, d, 40.0)
+    got = stable_delay_windows(A0, A1, 40.0)
+    assert len(got) == len(exact)
+    np.testing.assert_allclose(np.array(got), np.array(exact), rtol=1e-9, atol=1e-12)
+    for lo, hi in exact:  # the spectrum agrees inside and just outside each window
+        assert spectral_abscissa(A0, A1, 0.5 * (lo + hi)) < 0.0
+        assert spectral_abscissa(A0, A1, hi * (1.0 + 1e-4)) > 0.0
 
 
 # ----------------------------------------------------------------------------- campaign

@@ -199,6 +199,11 @@ def stable_delay_windows(A0: Array, A1: Array, tau_max_s: float) -> list[list[fl
     stable: the imaginary-axis crossings (Kronecker sweep of the analysis module) cut
     ``[0, tau_max]`` into pieces, each classified by the spectral abscissa at its midpoint.
 
+    A crossing at frequency ω recurs at every ``τ₀ + k·2π/ω`` (the same root pair reaches the
+    axis again one period later), so every recurrence below ``tau_max`` is an edge: with only
+    the first ones a piece could hold a whole stability switch and its midpoint would decide
+    for both sides (a loop with a second window after an unstable stretch lost that window).
+
     Parameters
     ----------
     A0, A1 : ndarray, shape (n, n)
@@ -213,7 +218,14 @@ def stable_delay_windows(A0: Array, A1: Array, tau_max_s: float) -> list[list[fl
     """
     from ground.controller.delay_margin import crossings_kronecker, spectral_abscissa
 
-    taus = sorted({round(c.tau_s, 12) for c in crossings_kronecker(A0, A1) if c.tau_s < tau_max_s})
+    taus = sorted(
+        {
+            round(c.tau_s + k * c.period_s, 12)
+            for c in crossings_kronecker(A0, A1)
+            for k in range(int(max(tau_max_s - c.tau_s, 0.0) // c.period_s) + 1)
+            if c.tau_s + k * c.period_s < tau_max_s
+        }
+    )
     edges = [0.0, *taus, tau_max_s]
     out: list[list[float]] = []
     for lo, hi in itertools.pairwise(edges):
