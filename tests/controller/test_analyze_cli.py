@@ -32,6 +32,7 @@ def test_quadrotor_json() -> None:
     roots = np.array(data["rightmost_roots"])
     assert roots.shape[1] == 2 and roots[0, 0] < 0.0  # stable at 0.3 s < margin
     assert data["stable_at_tau"] is True
+    assert data["warnings"] == []  # a well-conditioned loop: margins and roots certified
 
 
 def test_quadrotor_bad_gain_shape_is_an_error() -> None:

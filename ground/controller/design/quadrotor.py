@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ground.controller.dde import DEFAULT_N_CHEB
 from ground.controller.delay_loop import DelayedStateFeedback
 from ground.controller.metaheuristic import SearchReport, contracting_random_search
 
@@ -328,7 +329,8 @@ class QuadrotorDesign:
         K = np.asarray(K, dtype=float)
         m = self.loop.margin(K)
         stable = bool(tau_s < m.margin_s)
-        roots = self.loop.rightmost_roots(K, tau_s, n_roots)
+        certified = self.loop.closed_loop_dde(K, tau_s).rightmost(n_roots, DEFAULT_N_CHEB)
+        roots = certified.roots
         poles = np.linalg.eigvals(self.loop.A + self.loop.B @ K)
         poles = poles[np.lexsort((-poles.imag, -poles.real))]
         return {
@@ -347,4 +349,5 @@ class QuadrotorDesign:
             "J_d_batched": float(self.loop.disturbance_norm(K, tau_s)[0][0]) if stable else None,
             "delay_free_poles": [[float(r.real), float(r.imag)] for r in poles],
             "rightmost_roots": [[float(r.real), float(r.imag)] for r in roots],
+            "warnings": [w.to_json() for w in (*m.warnings, *certified.warnings)],
         }
