@@ -71,9 +71,10 @@ class CosimResult:
     uplink_sent, downlink_sent : list of (float, bytes)
         Frames as handed to the radio, with their send instants on the timeline (s, warm-up
         included), per link.
-    node_ticks : list of (float, tuple of float, int, int)
+    node_ticks : list of (float, tuple of float, int, int, int)
         Plant-side node, per tick: timeline instant (s), actuator values, released-cycles
-        counter and incomplete-cycles counter (-1 where the node does not report them).
+        counter, incomplete-cycles counter and the number of the cycle released last (-1 where
+        the node does not report them).
     wall_s : float
         Wall-clock time of the timeline loop, in s.
     cpu_s : float
@@ -95,7 +96,7 @@ class CosimResult:
     uplink_sent: list[tuple[float, bytes]]
     downlink_sent: list[tuple[float, bytes]]
     #: plant-side node: (t, actuator values, released counter, incomplete counter) per tick
-    node_ticks: list[tuple[float, tuple[float, ...], int, int]]
+    node_ticks: list[tuple[float, tuple[float, ...], int, int, int]]
     #: wall-clock time of the timeline loop [s]
     wall_s: float
     #: CPU time of the loop's thread [s] (``time.thread_time``; robust to other
@@ -203,7 +204,7 @@ class Cosim:
         pn, gn, up, down = self.plant_node, self.ground_node, self.uplink, self.downlink
         up_sent: list[tuple[float, bytes]] = []
         down_sent: list[tuple[float, bytes]] = []
-        node_ticks: list[tuple[float, tuple[float, ...], int, int]] = []
+        node_ticks: list[tuple[float, tuple[float, ...], int, int, int]] = []
         ts = np.empty(n_run + 1)
         xs = np.empty((n_run + 1, x.size))
         us = np.empty((n_run + 1, u.size))
@@ -220,6 +221,11 @@ class Cosim:
 
             def node_released() -> int:
                 return int(pn.counters()["released"])
+
+        # The number of the cycle released last, where the node can tell it (the emulated
+        # firmware); -1 otherwise: then the k-th release is taken as cycle k - 1 (exact only
+        # without resynchronizations).
+        node_released_cycle = getattr(pn, "released_cycle", None)
 
         # Bound methods and constants hoisted out of the loop (attribute lookups per step are a
         # measurable share of a step that costs ~0.1 ms).
@@ -248,8 +254,9 @@ class Cosim:
                 st = o.status
                 inc = st.incomplete if st is not None else -1
                 rel = node_released() if node_released is not None else -1
+                cyc = node_released_cycle() if node_released_cycle is not None else -1
                 for t_a, vals in acts:
-                    ticks_append((t_a, vals, rel, inc))
+                    ticks_append((t_a, vals, rel, inc, cyc))
                 u = np.array(acts[-1][1], dtype=float)
 
         def from_ground(o: NodeOutput) -> None:

@@ -340,12 +340,13 @@ def scheme_delays(
         extra_cycles,
         t_from_s=res.t_release_s,
     )
-    # Downlink: the firmware reports counters; a release is a tick where `released` moved.
+    # Downlink: the firmware reports counters; a release is a tick where `released` moved, of
+    # the cycle the node names (the release count is the cycle only without resynchronization).
     rel_down = []
     prev_rel = prev_inc = 0
-    for t, _, rel, inc in res.node_ticks:
+    for t, _, rel, inc, cyc in res.node_ticks:
         if rel > prev_rel:
-            rel_down.append((t, rel - 1, None, inc == prev_inc))
+            rel_down.append((t, cyc if cyc >= 0 else rel - 1, None, inc == prev_inc))
         prev_rel, prev_inc = rel, inc
     down = link_report(
         cycle_sample_times(res.downlink_sent),

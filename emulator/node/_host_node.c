@@ -23,6 +23,7 @@ void wncn_counters(const wncn_node_t *n, wncn_counters_t *out) {
     out->tx_frames = app->tx.cnt.frames_sent;
     out->safe_entries = app->cnt.safe_entries;
     out->ticks = app->cnt.ticks;
+    out->rx_cycle = app->rx.cur;
 }
 
 int wncn_init(wncn_node_t *n, uint8_t shared_uart, uint32_t now) {

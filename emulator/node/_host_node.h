@@ -21,6 +21,7 @@ typedef struct wncn_node {
 typedef struct wncn_counters {
     uint32_t released, incomplete, no_done, frames_ok, duplicates, late, bad_crc;
     uint32_t tx_frames, safe_entries, ticks;
+    uint32_t rx_cycle; /* not a counter: the cycle the command receiver collects (next to release) */
 } wncn_counters_t;
 
 /**

@@ -168,6 +168,19 @@ class EmulatedNode:
         self._lib.wncn_counters(self._node, self._cnt)
         return int(self._cnt.released)
 
+    def released_cycle(self) -> int:
+        """Cycle number of the command vector released last (``-1`` before the first).
+
+        The receiver numbers cycles as the transmitter's frames do (32 bits) and moves to the
+        next one at each release, so after a release it collects ``cur = c + 1``. The
+        co-simulation needs the number, not the count of releases: after a resynchronization
+        the k-th release is not cycle k.
+        """
+        self._lib.wncn_counters(self._node, self._cnt)
+        if self._cnt.released == 0:
+            return -1
+        return int(self._cnt.rx_cycle) - 1
+
     def counters(self) -> dict[str, int]:
         """All counters of the node (receiver, decoder, transmitter, application)."""
         self._lib.wncn_counters(self._node, self._cnt)
