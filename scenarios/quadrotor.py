@@ -11,6 +11,7 @@ networks and the ground node, and compares it with the linear closed loop of the
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,14 @@ from scenarios.common import (
     run_stats,
 )
 from scenarios.controllers import scenario_data
+from scenarios.estimation import (
+    COMMAND_FLOOR_TICKS,
+    estimation_metrics,
+    estimator_stage,
+    ge_link,
+    noisy_factory,
+    sensor_model,
+)
 from scenarios.registry import ScenarioOptions, ScenarioResult
 
 __all__ = ["quadrotor_climb", "quadrotor_command", "quadrotor_contours"]
@@ -78,6 +87,10 @@ def quadrotor_climb(
     *,
     alpha: Sequence[float] | None = None,
     beta: Sequence[float] | None = None,
+    sensor_noise: float | None = None,
+    quantize: bool = False,
+    link: str | None = None,
+    estimator: str | None = None,
 ) -> ScenarioResult:
     """Climbing manoeuvre of §5.4 (Figs 5.1–5.8) end to end.
 
@@ -91,6 +104,18 @@ def quadrotor_climb(
         Command amplitudes α_1, α_2 (default §5.4: 0.5 m/s).
     beta : (float, float), optional
         Disturbance bounds β_1, β_2 (default the plant file's ``xi_bound`` = 0.1 m/s).
+    sensor_noise : float, optional
+        Sensor noise σ in percent of each signal's ADC full scale, on the plant side
+        (:mod:`emulator.node.sensors`, seeded with the scenario seed); default: the node
+        description's ``sigma`` (0).
+    quantize : bool
+        Quantize the sensor values with the ADC step (``scale``).
+    link : str, optional
+        ``"ge:LOSS:BURST"``: Gilbert–Elliott loss on both links (stationary loss LOSS in [0, 1),
+        mean burst BURST >= 1 transmissions, :func:`ge_link`); default: the radio as set.
+    estimator : str, optional
+        ``"none"``, ``"kf"`` or ``"ukf"`` (:mod:`ground.node.estimation`); default: the node
+        description's ``estimator``.
 
     Returns
     -------
@@ -116,8 +141,25 @@ def quadrotor_climb(
     b = np.full(2, bound) if beta is None else np.asarray(beta, dtype=float)
     xi_sig = xi_sig.scaled(b / bound)
     xi_half = loop.op.xi + half_step_samples(xi_sig, T, dt)
+    kind = cfg.estimator if estimator is None else estimator
+    sigma, qstep = sensor_model(cfg, sensor_noise, quantize)
+    if link is not None:
+        opts = replace(opts, radio={**(opts.radio or {}), **ge_link(link)})
+    kwargs = loop_kwargs(opts, d)
+    if any(sigma) or any(qstep):
+        kwargs["node_factory"] = noisy_factory(kwargs["node_factory"], cfg, sigma, qstep, seed)
+    stage = estimator_stage(
+        kind,
+        cfg,
+        loop.lm,
+        xi_bound=b,
+        plant=plant,
+        sigma=sigma,
+        quant_step=qstep,
+        floor_ticks=COMMAND_FLOOR_TICKS,
+    )
     run = run_loop(
-        loop, cfg, plant, loop.op.x, omega, T, dt, xi_half_steps=xi_half, **loop_kwargs(opts, d)
+        loop, cfg, plant, loop.op.x, omega, T, dt, xi_half_steps=xi_half, estimator=stage, **kwargs
     )
     ref = linear_reference(loop, omega, T, dt, lambda t: xi_sig(t)[0])
     res = run.result
@@ -146,6 +188,7 @@ def quadrotor_climb(
         "max_abs_vz_error_vs_linear_m_s": float(np.abs(res.x[:, 2] - x_lin[:, 2]).max()),
         "delays": delays,
         "run": run_stats(run),
+        **estimation_metrics(res, x_lin, delays, kind, stage, sensor_noise, quantize, link),
     }
     table = [
         ("eps1 (vx, printed def.) [%]", eps["eps1_vx_printed_pct"], "small (Figs 5.9, no number)"),
@@ -156,6 +199,11 @@ def quadrotor_climb(
             "'appropriately bounded' (Figs 5.1-5.2)",
         ),
         *delay_rows(delays, (loop.tau_psi_s, loop.tau_u_s)),
+        (
+            f"v_x / v_z rms error vs linear [m/s] ({kind})",
+            [metrics["vx_rms_err"], metrics["vz_rms_err"]],
+            "-",
+        ),
     ]
     if opts.write:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -288,7 +336,7 @@ def quadrotor_contours(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResul
                 )
                 if kind == "beta":
                     kw["alpha"] = a0
-                m = quadrotor_climb(out_dir, point, **kw).metrics
+                m = quadrotor_climb(out_dir, point, alpha=kw["alpha"], beta=kw["beta"]).metrics
                 e1[i, j] = m["eps1_vx_printed_pct"]
                 e2[i, j] = m["eps2_vz_printed_pct"]
                 n_done += 1

@@ -57,6 +57,24 @@ def _pmsm_speed(out_dir: Path, opts: ScenarioOptions, /, **kw: Any) -> ScenarioR
     return pmsm_speed(out_dir, opts, **kw)
 
 
+def _check_sensor_noise(value: float) -> str | None:
+    from scenarios.estimation import check_sensor_noise
+
+    return check_sensor_noise(value)
+
+
+def _check_link(value: str) -> str | None:
+    from scenarios.estimation import check_link
+
+    return check_link(value)
+
+
+def _check_est(value: str) -> str | None:
+    from scenarios.estimation import check_estimator
+
+    return check_estimator(value)
+
+
 def _positive(value: float) -> str | None:
     return None if value > 0 else "--psi-r must be > 0"
 
@@ -67,6 +85,21 @@ register_scenario(
         "quadrotor",
         "Climbing manoeuvre with random air disturbances (thesis §5.4, Figs 5.1-5.8).",
         _quadrotor_climb,
+        extras=(
+            ExtraOption(
+                "sensor_noise",
+                float,
+                "Sensor noise sigma in % of each signal's ADC full scale (plant side).",
+                _check_sensor_noise,
+            ),
+            ExtraOption("quantize", bool, "Quantize the sensor values with the ADC step."),
+            ExtraOption(
+                "link", str, "Gilbert-Elliott loss on both links: ge:LOSS:BURST.", _check_link
+            ),
+            ExtraOption(
+                "estimator", str, "State estimator of the ground node: none, kf, ukf.", _check_est
+            ),
+        ),
         board=True,
         realtime=True,
     )

@@ -146,6 +146,7 @@ def run_loop(
     zoh: bool = False,
     node_factory: Callable[[NodeConfig, float], Any] | None = None,
     progress: Callable[[float], None] | None = None,
+    estimator: Any | None = None,
 ) -> LoopRun:
     """Run one closed loop end to end.
 
@@ -191,11 +192,21 @@ def run_loop(
         firmware (:class:`~emulator.node.emulated.EmulatedNode`).
     progress : callable, optional
         Progress callback (simulated time).
+    estimator : EstimatorStage, optional
+        State estimator of the ground node (:func:`ground.node.estimation.estimator_stage`);
+        None: none (the scheme's ground node as it is). Needs the scheme.
 
     Returns
     -------
     LoopRun
+
+    Raises
+    ------
+    ValueError
+        For an estimator without the scheme.
     """
+    if estimator is not None and not scheme:
+        raise ValueError("the state estimator needs the transmission scheme (not --no-scheme)")
     up, down = radio_networks(seed, distance_m, radio_params)
     ctrl = loop.controller(cfg.sub_s, delayless=delayless)
     psi_bar, u_bar = loop.psi_bar, loop.u_bar
@@ -213,13 +224,15 @@ def run_loop(
         from ground.protocol.core import Mode
 
         pnode = ZohPlantNode(cfg, t0_s=t0)
-        gnode = GroundNode(cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0, mode=Mode.ZOH)
+        gnode = GroundNode(
+            cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0, mode=Mode.ZOH, estimator=estimator
+        )
     elif scheme:
         from emulator.node.emulated import EmulatedNode
 
         factory = node_factory if node_factory is not None else EmulatedNode
         pnode = factory(cfg, t0)
-        gnode = GroundNode(cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0)
+        gnode = GroundNode(cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0, estimator=estimator)
     else:
         from emulator.cosim.baseline import BaselineGround, BaselinePlantNode
 

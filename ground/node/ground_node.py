@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,6 +44,9 @@ from ground.protocol.core import (
     Transmitter,
 )
 from ground.protocol.node_config import NodeConfig
+
+if TYPE_CHECKING:
+    from ground.node.estimation import EstimatorStage
 
 __all__ = ["Controller", "GroundLog", "GroundNode", "link_configs"]
 
@@ -144,6 +147,10 @@ class GroundNode:
         Reconstruction of ψ (DQI per the thesis; ZOH for the comparison of §3.2.11).
     record : bool
         Keep the per-tick log (:attr:`log`).
+    estimator : EstimatorStage, optional
+        State estimator between release and reconstruction
+        (:func:`ground.node.estimation.estimator_stage`); None (default): released vectors go
+        to the reconstruction as they are.
     """
 
     def __init__(
@@ -156,6 +163,7 @@ class GroundNode:
         t0_s: float = 0.0,
         mode: Mode = Mode.DQI,
         record: bool = True,
+        estimator: EstimatorStage | None = None,
     ) -> None:
         self.cfg = cfg
         self.up_cfg, self.down_cfg = link_configs(cfg)
@@ -177,6 +185,7 @@ class GroundNode:
         self._u_bar = np.asarray(u_bar, dtype=float).copy()
         self._omega_fn = omega_fn
         self._record = record
+        self.estimator = estimator
         self.log = GroundLog()
 
     @property
@@ -265,11 +274,18 @@ class GroundNode:
 
     def _tick(self, t: float) -> bytes | None:
         now = round((t - self._t0) * self._tick_hz) % _TICK_MOD  # = self.ticks(t)
+        est = self.estimator
+        if est is not None:
+            est.before_release(self._rx, now)
         released = self._rx.tick_in_place(now)
         if released is not None:
             cycle, t_release, flags = released
             self.log.releases.append((t, cycle, t_release, flags))
-            if flags & RX_FLAG_COMPLETE:
+            if est is not None:
+                if est.released(now, cycle, t_release, flags):
+                    self._recon.push(t_release, est.values)
+                    self._pushed += 1
+            elif flags & RX_FLAG_COMPLETE:
                 self._recon.push_released(self._rx)
                 self._pushed += 1
         stale = True
@@ -287,7 +303,10 @@ class GroundNode:
             log.stale.append(stale)
             log.u.append(u)
             log.omega.append(omega)
-        return self._tx.tick(now, u)
+        frame = self._tx.tick(now, u)
+        if est is not None:
+            est.sent(now, frame)
+        return frame
 
     def counters(self) -> dict[str, int]:
         """Receiver counters of the measured-signal link (``wnc_rx``) and decoder rejections."""

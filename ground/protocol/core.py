@@ -424,6 +424,7 @@ class Receiver:
         self._rx = ffi.new("wnc_rx_t *")
         _check("wnc_rx_init", lib.wnc_rx_init(self._rx, cfg.cdata(), guard_ticks))
         self._out = ffi.new("wnc_rx_out_t *")
+        self._t_next = ffi.new("uint32_t *")
 
     def push_bytes(self, now: int, data: bytes) -> int:
         """Feed bytes that arrived at ``now``; return the number of frames stored.
@@ -501,6 +502,39 @@ class Receiver:
         if _check("wnc_rx_tick", lib.wnc_rx_tick(self._rx, now, o)) != 1:
             return None
         return o.cycle, o.t_release, o.flags
+
+    def slots_due(self, now: int, values: NDArray[np.float64]) -> int:
+        """Value slots of the cycle that :meth:`tick_in_place` at ``now`` is about to release.
+
+        Reads the documented read-only fields of ``wnc_rx_t`` (the cycle being collected) before
+        the release, which keeps only the whole vector or the held one: a state estimator uses
+        the rows of an incomplete cycle.
+
+        Parameters
+        ----------
+        now : int
+            Current instant [receiver ticks], before this tick's :meth:`tick_in_place`.
+        values : ndarray of float64, shape (n_signals,)
+            Written with the values of the slots present (the others are left as they are).
+
+        Returns
+        -------
+        int
+            Bit mask of the value slots present (bit i: slot i); -1 if no release is due at
+            ``now`` (or the receiver is not locked).
+        """
+        t = self._t_next
+        if lib.wnc_rx_next_release(self._rx, t) != 1 or ((now - t[0]) & 0xFFFFFFFF) >= 1 << 31:
+            return -1
+        rx = self._rx
+        b = rx.buf[rx.cur & 1]
+        if not b.used:
+            return 0
+        mask = int(b.mask)
+        for i in range(self.cfg.n_signals):
+            if mask >> i & 1:
+                values[i] = b.value[i]
+        return mask
 
     @property
     def next_release(self) -> int | None:

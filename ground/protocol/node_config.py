@@ -11,6 +11,7 @@ Run ``python -m ground.protocol.node_config header|dbc CONFIG.toml OUT`` to gene
 from __future__ import annotations
 
 import argparse
+import math
 import struct
 import tomllib
 from dataclasses import dataclass
@@ -53,6 +54,11 @@ class Measured:
         Signal value per ADC count, in ``unit``/count.
     offset : float
         Signal value at 0 counts, in ``unit``: value = ``offset + scale · counts``.
+    sigma : float
+        Sensor noise standard deviation, in ``unit`` (>= 0; 0: noiseless), for the ground's
+        state estimator and the emulator's sensor model.
+    quant_step : float
+        Quantization step of the value, in ``unit`` (>= 0; 0: none; the ADC's is ``scale``).
     """
 
     name: str
@@ -60,6 +66,8 @@ class Measured:
     adc_channel: int
     scale: float
     offset: float
+    sigma: float = 0.0
+    quant_step: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -116,6 +124,9 @@ class NodeConfig:
         Measured signals, in the plant's ``measured_names`` order.
     commands : tuple of Command
         Commands, in the plant's input order.
+    estimator : str
+        State estimator of the ground node on the measured signals: ``"none"`` (default),
+        ``"kf"`` or ``"ukf"`` (:mod:`ground.node.estimation`).
     """
 
     plant: str
@@ -132,6 +143,7 @@ class NodeConfig:
     compid: int
     measured: tuple[Measured, ...]
     commands: tuple[Command, ...]
+    estimator: str = "none"
 
     @property
     def sub_s(self) -> float:
@@ -168,8 +180,9 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
     ------
     ValueError
         On a missing key, T_s not a whole number of ticks divisible by r_p, r_p < 2, a command
-        whose range is empty (min >= max), whose safe value lies outside [min, max], or
-        duplicate channels.
+        whose range is empty (min >= max), whose safe value lies outside [min, max],
+        duplicate channels, an unknown estimator, or a negative or non-finite sensor sigma or
+        quantization step.
     FileNotFoundError
         If the file does not exist.
 
@@ -201,6 +214,7 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
             compid=int(fw["compid"]),
             measured=tuple(Measured(**m) for m in raw["measured"]),
             commands=tuple(Command(**c) for c in raw["command"]),
+            estimator=str(raw.get("estimator", "none")),
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f"{path}: incomplete node description ({exc})") from None
@@ -214,6 +228,11 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
             raise ValueError(f"{path}: range of {c.name} is empty: min {c.min} >= max {c.max}")
         if not c.min <= c.safe <= c.max:
             raise ValueError(f"{path}: safe value of {c.name} outside [{c.min}, {c.max}]")
+    if cfg.estimator not in ("none", "kf", "ukf"):
+        raise ValueError(f"{path}: estimator must be none, kf or ukf, not {cfg.estimator!r}")
+    for m in cfg.measured:
+        if not (0.0 <= m.sigma < math.inf and 0.0 <= m.quant_step < math.inf):
+            raise ValueError(f"{path}: sigma and quant_step of {m.name} must be finite and >= 0")
     for kind, chans in (
         ("ADC", [m.adc_channel for m in cfg.measured]),
         ("PWM", [c.pwm_channel for c in cfg.commands]),

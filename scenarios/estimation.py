@@ -1,0 +1,230 @@
+"""What the scenarios need for state estimation: the Gilbert–Elliott link option, noisy sensors
+on the plant side, the estimator stage of the ground node, and the metrics of a run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from emulator.node.sensors import NoisySensors, sensor_model
+from ground.node.estimation import ESTIMATORS, EstimatorStage, estimator_stage
+from ground.protocol.node_config import NodeConfig
+
+__all__ = [
+    "COMMAND_FLOOR_TICKS",
+    "check_estimator",
+    "check_link",
+    "check_sensor_noise",
+    "estimation_metrics",
+    "estimator_stage",
+    "ge_link",
+    "noisy_factory",
+    "rms_error",
+    "sensor_model",
+]
+
+Array = NDArray[np.float64]
+
+#: Constant part of the command frames' one-way delay assumed by the ground's rebuild of the
+#: applied inputs, in node ticks (4 µs): CCA (8 symbols) + turnaround (12) + the PPDU of a
+#: one-value frame, 128 + 192 + 1216 µs at 250 kbit/s, without backoff (the minimum the plant's
+#: receiver locks on). An error of δ ticks shifts the rebuilt inputs by δ·4 µs, far below one
+#: tick (5 ms), so it is a model error of the second order.
+COMMAND_FLOOR_TICKS = 384
+
+
+def ge_link(spec: str) -> dict[str, float]:
+    """Radio overrides of ``"ge:LOSS:BURST"``: a Gilbert–Elliott chain per directed link.
+
+    Lossless good state, lossy bad state, stationary loss ``LOSS`` and mean burst ``BURST``
+    transmissions: ``p_bg = 1/BURST``, ``p_gb = LOSS·p_bg/(1 − LOSS)``
+    (:class:`emulator.radio.impairments.GilbertElliott`).
+
+    Parameters
+    ----------
+    spec : str
+        ``ge:LOSS:BURST`` with ``0 <= LOSS < 1`` and ``BURST >= 1``.
+
+    Returns
+    -------
+    dict
+        ``ge_*`` keywords of :func:`emulator.radio.load_radio_params`.
+
+    Raises
+    ------
+    ValueError
+        With one sentence naming the accepted form.
+
+    Examples
+    --------
+    >>> g = ge_link("ge:0.2:5")
+    >>> round(g["ge_p_bad_to_good"], 3), round(g["ge_p_good_to_bad"], 3)
+    (0.2, 0.05)
+    """
+    msg = check_link(spec)
+    if msg:
+        raise ValueError(msg)
+    _, loss_s, burst_s = spec.split(":")
+    loss, burst = float(loss_s), float(burst_s)
+    p_bg = 1.0 / burst
+    return {
+        "ge_p_good_to_bad": loss * p_bg / (1.0 - loss),
+        "ge_p_bad_to_good": p_bg,
+        "ge_loss_good": 0.0,
+        "ge_loss_bad": 1.0,
+    }
+
+
+def check_link(spec: str) -> str | None:
+    """Error sentence for a bad ``--link`` value, or None.
+
+    Parameters
+    ----------
+    spec : str
+        The value.
+    """
+    bad = "--link must be ge:LOSS:BURST with LOSS in [0, 1) and BURST >= 1 (e.g. ge:0.2:5)"
+    parts = spec.split(":")
+    if len(parts) != 3 or parts[0] != "ge":
+        return bad
+    try:
+        loss, burst = float(parts[1]), float(parts[2])
+    except ValueError:
+        return bad
+    if not (0.0 <= loss < 1.0 and 1.0 <= burst < math.inf):
+        return bad
+    return None
+
+
+def check_sensor_noise(pct: float) -> str | None:
+    """Error sentence for a bad ``--sensor-noise`` value, or None.
+
+    Parameters
+    ----------
+    pct : float
+        The value, in percent of full scale.
+    """
+    return None if 0.0 <= pct <= 100.0 else "--sensor-noise must be in [0, 100] (% of full scale)"
+
+
+def check_estimator(kind: str) -> str | None:
+    """Error sentence for a bad ``--estimator`` value, or None.
+
+    Parameters
+    ----------
+    kind : str
+        The value.
+    """
+    return None if kind in ESTIMATORS else "--estimator must be one of none, kf, ukf"
+
+
+def noisy_factory(
+    factory: Callable[..., Any] | None,
+    cfg: NodeConfig,
+    sigma: list[float],
+    quant_step: list[float],
+    seed: int,
+) -> Callable[[NodeConfig, float], Any]:
+    """A plant-side node factory whose nodes get noisy, quantized sensors.
+
+    Parameters
+    ----------
+    factory : callable or None
+        The node factory (None: the emulated firmware).
+    cfg : NodeConfig
+        Node description (quantization origin: the ADC offsets).
+    sigma, quant_step : list of float
+        Per measured signal (:func:`sensor_model`).
+    seed : int
+        Scenario seed (the noise stream is ``SeedSequence([seed, 3])``, apart from the radio's
+        ``2·seed``, ``2·seed + 1``).
+
+    Returns
+    -------
+    callable
+        ``factory(cfg, t0_s)``.
+    """
+    if factory is None:
+        from emulator.node.emulated import EmulatedNode
+
+        factory = EmulatedNode
+    base = factory
+    offset = [m.offset for m in cfg.measured]
+    noise_seed = int(np.random.SeedSequence([seed, 3]).generate_state(1)[0])
+
+    def make(c: NodeConfig, t0_s: float) -> Any:
+        return NoisySensors(base(c, t0_s), sigma, quant_step, offset, noise_seed)
+
+    return make
+
+
+def rms_error(actual: Array, reference: Array) -> float:
+    """Root mean square of ``actual − reference`` over the samples of the plant grid.
+
+    Parameters
+    ----------
+    actual, reference : ndarray
+        Same shape.
+
+    Examples
+    --------
+    >>> rms_error(np.array([1.0, 3.0]), np.array([0.0, 0.0]))
+    2.23606797749979
+    """
+    return float(np.sqrt(np.mean((np.asarray(actual) - np.asarray(reference)) ** 2)))
+
+
+def estimation_metrics(
+    res: Any,
+    x_lin: Array,
+    delays: dict[str, Any],
+    kind: str,
+    stage: EstimatorStage | None,
+    sensor_noise: float | None,
+    quantize: bool,
+    link: str | None,
+) -> dict[str, Any]:
+    """The estimation block of the quadrotor metrics (JSON-able, no NaN).
+
+    Parameters
+    ----------
+    res : CosimResult
+        Trajectories (state ``x``: θ, v_x, v_z, ...).
+    x_lin : ndarray
+        Noiseless delayed linear reference, absolute, on the same grid.
+    delays : dict
+        Delay reports of the run (``incomplete_fraction`` per link with the scheme).
+    kind : str
+        Estimator kind.
+    stage : EstimatorStage or None
+        The stage that ran (its counters).
+    sensor_noise : float or None
+        ``--sensor-noise`` (percent of full scale).
+    quantize : bool
+        ``--quantize``.
+    link : str or None
+        ``--link``.
+
+    Returns
+    -------
+    dict
+        ``estimator``, ``sensor_noise_pct``, ``quantize``, ``link``, ``vx_rms_err``,
+        ``vz_rms_err`` (m/s), ``incomplete_cycle_share`` (uplink, downlink) and ``estimation``
+        (the stage's counters, or None).
+    """
+    share = {k: delays[k].get("incomplete_fraction") for k in ("uplink", "downlink") if k in delays}
+    return {
+        "estimator": kind,
+        "sensor_noise_pct": sensor_noise,
+        "quantize": bool(quantize),
+        "link": link,
+        "vx_rms_err": rms_error(res.x[:, 1], x_lin[:, 1]),
+        "vz_rms_err": rms_error(res.x[:, 2], x_lin[:, 2]),
+        "incomplete_cycle_share": share,
+        "estimation": None if stage is None else stage.stats.to_json(),
+    }
