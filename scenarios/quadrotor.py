@@ -143,6 +143,10 @@ def quadrotor_climb(
     xi_half = loop.op.xi + half_step_samples(xi_sig, T, dt)
     kind = cfg.estimator if estimator is None else estimator
     sigma, qstep = sensor_model(cfg, sensor_noise, quantize)
+    if not opts.scheme and (any(sigma) or any(qstep)):
+        raise ValueError(
+            "--sensor-noise and --quantize need the transmission scheme (the firmware)"
+        )
     if link is not None:
         opts = replace(opts, radio={**(opts.radio or {}), **ge_link(link)})
     kwargs = loop_kwargs(opts, d)

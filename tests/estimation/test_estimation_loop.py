@@ -123,3 +123,22 @@ def test_cli_rejects_bad_values_before_work(args: list[str], needle: str) -> Non
     res = runner.invoke(app, ["sim", "quadrotor-climb", *args])
     assert res.exit_code == 2
     assert needle in " ".join(res.output.split())
+
+
+@pytest.mark.parametrize("args", [["--estimator", "kf"], ["--sensor-noise", "1"]])
+def test_cli_estimation_options_need_the_scheme(args: list[str], tmp_path) -> None:
+    res = runner.invoke(
+        app,
+        [
+            "sim",
+            "quadrotor-climb",
+            "--no-scheme",
+            "--duration",
+            "0.1",
+            *args,
+            "--out",
+            str(tmp_path),
+        ],
+    )
+    assert res.exit_code == 2
+    assert "need" in res.output and "transmission scheme" in " ".join(res.output.split())
