@@ -70,7 +70,7 @@ def test_rebuilt_inputs_equal_the_applied_actuator_values(runs) -> None:
     inputs = stage.inputs
     n = inputs.ticks_recorded
     sub_s = 0.005
-    ticks = {round(t / sub_s): np.asarray(v) for t, v, _, _ in run.result.node_ticks}
+    ticks = {round(t / sub_s): np.asarray(v) for t, v, *_ in run.result.node_ticks}
     window = inputs.window(n - 40, 40)
     assert window is not None
     for j, u in enumerate(window):
