@@ -269,3 +269,22 @@ BENCH_TARGETS += bench-core
 .PHONY: test-core-budget
 test-core-budget: core-sizes
 C_TEST_TARGETS += test-core-budget
+
+# ---------------------------------------------------------------------------------------------
+# Cycles per signed frame on AVR (issue 12): encode and verify one 37-byte signed command frame,
+# WNC_WITH_SIGNING=1 with the AVR port (SHA-256 constants in flash), atmega328p and atmega2560,
+# in simavr. Part of `make bench`; figures in docs/benchmarks.md.
+CORE_SIGN_AVR_ELFS := $(CORE_B)/bench/bench_sign_atmega328p.elf $(CORE_B)/bench/bench_sign_atmega2560.elf
+$(CORE_B)/bench/bench_sign_%.elf: bench/core/bench_sign_avr.c bench/core/avr_console.h \
+    $(CORE_SRCS) $(CORE_HDRS) $(CORE_AVR_PORT_HDR) $(MAVLINK_STAMP) | apt
+	@mkdir -p $(@D)
+	$(CORE_AVR_CC) -mmcu=$* -DBENCH_MCU='"$*"' -DWNC_WITH_SIGNING=1 $(CORE_AVR_SIZE_FLAGS) \
+	  -Ibench/core $(SIMAVR_CFLAGS) $< $(CORE_SRCS) $(CORE_AVR_LDFLAGS) -o $@
+
+.PHONY: bench-sign-avr
+bench-sign-avr: $(CORE_SIGN_AVR_ELFS) $(CORE_SIMAVR_RUN)
+	@for m in atmega328p atmega2560; do \
+	  echo "== Signing, AVR cycles in simavr ($$m)"; \
+	  $(CORE_SIMAVR_RUN) -m $$m -f 16000000 $(CORE_B)/bench/bench_sign_$$m.elf 2>&1 | grep -v '^Loaded '; \
+	done
+BENCH_TARGETS += bench-sign-avr

@@ -5,8 +5,14 @@
 #ifndef WNC_CONFIG_AVR_H
 #define WNC_CONFIG_AVR_H
 
+#include <avr/pgmspace.h>
 #include <util/crc16.h>
 
 #define WNC_CRC16_STEP(crc, byte) ((crc) = _crc_ccitt_update((crc), (byte)))
+
+/* The core's constant tables (SHA-256 round constants of the signing code) stay in flash and are
+ * read with LPM: 256 B of RAM saved on a signing build (wnc_config.h, WNC_ROM). */
+#define WNC_ROM PROGMEM
+#define WNC_ROM_U32(p) pgm_read_dword(p)
 
 #endif /* WNC_CONFIG_AVR_H */

@@ -26,14 +26,12 @@
 #endif
 #include "wnc/mavlink.h"
 #include "checksum.h"
-#if WNC_WITH_SIGNING
-/* Keep the SHA-256 helpers local to this file. */
-#undef MAVLINK_HELPER
-#define MAVLINK_HELPER static
-#include "mavlink_sha256.h"
-#endif
 #if defined(__GNUC__)
 #pragma GCC diagnostic pop
+#endif
+#if WNC_WITH_SIGNING
+/* The core's SHA-256 (round constants in flash on AVR), not mavlink_sha256.h (see wnci_sha256.h). */
+#include "wnci_sha256.h"
 #endif
 
 /* The public constants of wnc_codec.h must agree with the generated dialect. */
@@ -154,11 +152,11 @@ static uint16_t frame_crc(const uint8_t *frame, uint8_t payload_len, uint8_t crc
  * including link_id and timestamp), first 6 bytes. `frame` holds header+payload+crc+link+ts. */
 static void signature48(const uint8_t *key, const uint8_t *frame, uint8_t upto, uint8_t out[6])
 {
-    mavlink_sha256_ctx ctx;
-    mavlink_sha256_init(&ctx);
-    mavlink_sha256_update(&ctx, key, 32u);
-    mavlink_sha256_update(&ctx, frame, upto);
-    mavlink_sha256_final_48(&ctx, out);
+    wnci_sha256_t ctx;
+    wnci_sha256_init(&ctx);
+    wnci_sha256_update(&ctx, key, 32u);
+    wnci_sha256_update(&ctx, frame, upto);
+    wnci_sha256_final48(&ctx, out);
 }
 #endif
 

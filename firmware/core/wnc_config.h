@@ -63,6 +63,21 @@
  * check the result on every target.
  */
 
+/**
+ * Hook: storage of the core's constant tables (the SHA-256 round constants of the signing code,
+ * wnci_sha256.c) and how to read a uint32_t from them. `WNC_ROM` goes after the declarator of a
+ * `static const` table; `WNC_ROM_U32(p)` reads the uint32_t at `p` in such a table. Default: a
+ * plain const table (RAM on a Harvard AVR, where const data is copied to RAM at start-up) and a
+ * plain read. The AVR config header (firmware/avr/wnc_config_avr.h) sets PROGMEM and
+ * pgm_read_dword(), so the tables stay in flash.
+ */
+#ifndef WNC_ROM
+#define WNC_ROM
+#endif
+#ifndef WNC_ROM_U32
+#define WNC_ROM_U32(p) (*(p))
+#endif
+
 #if (WNC_MAX_SIGNALS < 1) || (WNC_MAX_SIGNALS > 31)
 #error "WNC_MAX_SIGNALS must be in 1..31"
 #endif

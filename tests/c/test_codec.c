@@ -3,6 +3,7 @@
 
 #include "wnc_codec.h"
 #include "wnc_test.h"
+#include "wnci_sha256.h"
 #include "wnc_vectors.h"
 
 static wnc_frame_t frame_of(const wv_frame_t *v)
@@ -309,11 +310,52 @@ static void test_signing_streams(void)
 }
 #endif
 
+#if WNC_WITH_SIGNING
+/* The core's SHA-256 against the examples of FIPS 180-4 (first 48 bits of each digest):
+ * one block, two blocks (56 B: the length word spills into a second block) and a million 'a'
+ * fed in chunks of 7 B (updates that straddle block boundaries). */
+static void test_sha256_fips(void)
+{
+    static const char abc[] = "abc";
+    static const char two[] = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
+    static const uint8_t d_abc[6] = {0xba, 0x78, 0x16, 0xbf, 0x8f, 0x01};
+    static const uint8_t d_two[6] = {0x24, 0x8d, 0x6a, 0x61, 0xd2, 0x06};
+    static const uint8_t d_empty[6] = {0xe3, 0xb0, 0xc4, 0x42, 0x98, 0xfc};
+    static const uint8_t d_million[6] = {0xcd, 0xc7, 0x6e, 0x5c, 0x99, 0x14};
+    uint8_t chunk[7];
+    uint8_t out[6];
+    wnci_sha256_t s;
+    uint32_t left = 1000000ul;
+    wnci_sha256_init(&s);
+    wnci_sha256_update(&s, (const uint8_t *)abc, 3u);
+    wnci_sha256_final48(&s, out);
+    CHECK(memcmp(out, d_abc, 6u) == 0);
+    wnci_sha256_init(&s);
+    wnci_sha256_update(&s, (const uint8_t *)two, 56u);
+    wnci_sha256_final48(&s, out);
+    CHECK(memcmp(out, d_two, 6u) == 0);
+    wnci_sha256_init(&s);
+    wnci_sha256_update(&s, NULL, 0u);
+    wnci_sha256_final48(&s, out);
+    CHECK(memcmp(out, d_empty, 6u) == 0);
+    memset(chunk, 'a', sizeof chunk);
+    wnci_sha256_init(&s);
+    while (left > 0u) {
+        uint32_t n = left < sizeof chunk ? left : (uint32_t)sizeof chunk;
+        wnci_sha256_update(&s, chunk, n);
+        left -= n;
+    }
+    wnci_sha256_final48(&s, out);
+    CHECK(memcmp(out, d_million, 6u) == 0);
+}
+#endif
+
 void test_codec(void)
 {
     test_vectors();
     test_rejections();
 #if WNC_WITH_SIGNING
+    test_sha256_fips();
     test_signing();
     test_signing_streams();
 #endif
