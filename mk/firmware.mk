@@ -21,10 +21,16 @@ FW_AVR_LDFLAGS := -Wl,--gc-sections
 
 fw_mcu_uno      := atmega328p
 fw_mcu_mega2560 := atmega2560
+# No MAVLink 2 signing on the AVR boards (issue 12): verifying one signed command frame costs
+# ~114 000 cycles (7.1 ms at 16 MHz, `make bench-sign-avr`), more than the 5 ms tick that brings
+# one such frame; the AVR builds rely on the radio module's 802.15.4 link-layer security
+# (firmware/app/README.md says what that does and does not protect).
 
-$(FW_BUILD)/%/wnc_app_config.h: firmware/config/%.toml ground/protocol/node_config.py $(SETUP_STAMP)
+# The header carries the link key (mk/keys.mk): the signing images verify commands with it.
+$(FW_BUILD)/%/wnc_app_config.h: firmware/config/%.toml ground/protocol/node_config.py \
+    ground/protocol/link_key.py $(WNC_KEY_FILE) $(SETUP_STAMP)
 	@mkdir -p $(@D)
-	$(VPY) -m ground.protocol.node_config header $< $@
+	$(VPY) -m ground.protocol.node_config header $< $@ --key $(WNC_KEY_FILE)
 
 $(FW_BUILD)/%/bench.dbc: firmware/config/%.toml ground/protocol/node_config.py $(SETUP_STAMP)
 	@mkdir -p $(@D)

@@ -29,12 +29,17 @@ PIC32_CFLAGS  := $(PIC32_ARCH) -std=c99 -Os -ffreestanding -fno-builtin \
                  -I$(PIC32_DIR) -Ifirmware/core -I$(BUILD)/mavlink -Ifirmware/app
 PIC32_LDFLAGS := -nostdlib -static -no-pie -Wl,--gc-sections -Wl,--build-id=none -T $(PIC32_LDS)
 
+# Authenticated commands (MAVLink 2 signing, issue 12) in the real images; the -hil images are
+# bench fixtures driven by an unsigned ground station.
+PIC32_SIGN := -DWNC_WITH_SIGNING=1
+
 # $(1) plant, $(2) suffix ("" or -hil), $(3) WNC_APP_HIL value
 define pic32_image
 $(FW_BUILD)/pic32mk-$(1)$(2).elf: $(PIC32_SRCS) $(PIC32_HDRS) $(PIC32_LDS) $(FW_APP_DEPS) \
     $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) $(FW_BUILD)/$(1)/wnc_app_config.h \
     $(MAVLINK_STAMP) | apt
 	$(PIC32_CC) $(PIC32_CFLAGS) -I$(FW_BUILD)/$(1) -DWNC_APP_HIL=$(3) $(PIC32_LDFLAGS) \
+	  $(if $(filter 0,$(3)),$(PIC32_SIGN)) \
 	  -Wl,-Map,$$(@:.elf=.map) $(PIC32_SRCS) $(FW_APP_SRCS) $(FW_CORE_SRCS) -lgcc -o $$@
 $(FW_BUILD)/pic32mk-$(1)$(2).hex: $(FW_BUILD)/pic32mk-$(1)$(2).elf
 	$(PIC32_OBJCOPY) -O ihex $$< $$@
@@ -105,22 +110,25 @@ FIRMWARE_TARGETS += firmware-pic32-sizes
 # Benchmark: instructions per tick on MIPS32, counted under qemu-mipsel (bench/pic32/tick_cost.py).
 # Same code-generation flags as the image, linked as a static Linux-user program (--no-warn-mismatch:
 # the non-abicalls objects next to glibc's abicalls ones are fine in a static, non-PIE executable).
+# $(1) plant, $(2) suffix ("" or -signed), $(3) extra flags (the signed variant: signed commands,
+# as the real image; issue 12).
 define pic32_tick_cost
-$(BUILD)/pic32/tick_cost-$(1): bench/pic32/tick_cost.c $(PIC32_DIR)/string.c $(FW_APP_SRCS) \
+$(BUILD)/pic32/tick_cost-$(1)$(2): bench/pic32/tick_cost.c $(PIC32_DIR)/string.c $(FW_APP_SRCS) \
     $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) $(FW_BUILD)/$(1)/wnc_app_config.h \
     $(MAVLINK_STAMP) | apt
 	@mkdir -p $$(@D)
-	$(PIC32_CC) $(PIC32_CFLAGS) -I$(FW_BUILD)/$(1) -static -no-pie bench/pic32/tick_cost.c \
+	$(PIC32_CC) $(PIC32_CFLAGS) $(3) -I$(FW_BUILD)/$(1) -static -no-pie bench/pic32/tick_cost.c \
 	  $(PIC32_DIR)/string.c firmware/app/wnc_app.c firmware/app/wnc_bench.c $(FW_CORE_SRCS) \
 	  -Wl,--no-warn-mismatch -o $$@
-PIC32_TICK_COST += $(BUILD)/pic32/tick_cost-$(1)
+PIC32_TICK_COST += $(BUILD)/pic32/tick_cost-$(1)$(2)
 endef
 PIC32_TICK_COST :=
-$(foreach p,$(FW_PLANTS),$(eval $(call pic32_tick_cost,$(p))))
+$(foreach p,$(FW_PLANTS),$(eval $(call pic32_tick_cost,$(p),,))$(eval \
+  $(call pic32_tick_cost,$(p),-signed,$(PIC32_SIGN))))
 
 .PHONY: bench-pic32
 bench-pic32: $(PIC32_TICK_COST)
-	$(VPY) bench/pic32/tick_cost.py $(FW_PLANTS)
+	$(VPY) bench/pic32/tick_cost.py $(FW_PLANTS) $(addsuffix -signed,$(FW_PLANTS))
 
 BENCH_TARGETS += bench-pic32
 # `make firmware` prints the worst-case tick cost too (issue 6): the same benchmark, ~5 s.

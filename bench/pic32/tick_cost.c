@@ -36,6 +36,17 @@ int main(void) {
     if (wnc_app_init(&app, 0u) != WNC_OK || wnc_tx_init(&ground, &down, 0u, 0u) != WNC_OK) {
         return 1;
     }
+#if WNC_WITH_SIGNING
+    /* Signed commands (the PIC32 image's default, issue 12): the ground signs every frame and
+     * segment 0 includes its verification (two SHA-256 blocks per frame). */
+    static const uint8_t key[32] = {0x42, 1, 2, 3, 4, 5, 6, 7};
+    static wnc_signing_t ground_sign;
+    ground_sign.secret_key = key;
+    ground_sign.timestamp = 1000u;
+    ground_sign.link_id = WNC_APP_DOWNLINK_ID;
+    wnc_tx_set_signing(&ground, &ground_sign);
+    if (wnc_app_set_signing_key(&app, key) != WNC_OK) return 1;
+#endif
     unsigned safe_ticks = 0;
     for (uint32_t k = 0; k < N_TICKS; k++) {
         uint32_t now = k * SUB_TICKS;
@@ -60,5 +71,8 @@ int main(void) {
     }
     printf("ticks=%u safe_ticks=%u released=%lu\n", (unsigned)N_TICKS, safe_ticks,
            (unsigned long)app.rx.cnt.released);
+#if WNC_WITH_SIGNING
+    printf("signed: bad_signature=%lu\n", (unsigned long)app.rx.dec.cnt.bad_signature);
+#endif
     return 0;
 }

@@ -37,7 +37,9 @@ NODE_SOURCE = Path(__file__).with_name("_host_node.c")
 FIRMWARE_SOURCES = [APP / "wnc_main.c", APP / "wnc_app.c", APP / "wnc_bench.c", HOST / "bsp_host.c"]
 #: The board-in-the-loop image: the co-simulation's plant gives and takes SI values, as the
 #: bench link does (the ADC/PWM image would quantise them to the board's counts).
-FIRMWARE_DEFINES = ["-DWNC_APP_HIL=1"]
+#: With the signing code (issue 12): the node verifies signed commands when given a key
+#: (:class:`~emulator.node.emulated.EmulatedNode` ``key``), as the Mega and PIC32 images do.
+FIRMWARE_DEFINES = ["-DWNC_APP_HIL=1", "-DWNC_WITH_SIGNING=1"]
 
 # The application's state stays opaque to Python except the fields read every tick (and by
 # hil/pty_board.py); the glue (_host_node.h) copies counters out, so no core struct layout is

@@ -23,6 +23,12 @@ void wncn_counters(const wncn_node_t *n, wncn_counters_t *out) {
     out->tx_frames = app->tx.cnt.frames_sent;
     out->safe_entries = app->cnt.safe_entries;
     out->ticks = app->cnt.ticks;
+    out->bad_signature = app->rx.dec.cnt.bad_signature;
+    out->signing = app->rx.dec.signing != NULL;
+}
+
+int wncn_set_key(wncn_node_t *n, const uint8_t *key) {
+    return n ? wnc_app_set_signing_key(&n->app, key) : WNC_E_ARG;
 }
 
 int wncn_init(wncn_node_t *n, uint8_t shared_uart, uint32_t now) {

@@ -21,6 +21,8 @@ typedef struct wncn_node {
 typedef struct wncn_counters {
     uint32_t released, incomplete, no_done, frames_ok, duplicates, late, bad_crc;
     uint32_t tx_frames, safe_entries, ticks;
+    uint32_t bad_signature; /* command frames refused by the signature/replay check */
+    uint32_t signing;       /* 1 while signed commands are required (wncn_set_key) */
 } wncn_counters_t;
 
 /**
@@ -30,6 +32,13 @@ typedef struct wncn_counters {
  *         period other than T_s / r_p of its configuration.
  */
 int wncn_init(wncn_node_t *n, uint8_t shared_uart, uint32_t now);
+
+/**
+ * Require commands signed with `key` (32 bytes, copied; the replay state starts empty), or, with
+ * NULL, accept unsigned commands (signing off). Start-up sets the key of the generated header.
+ * @return WNC_OK; WNC_E_ARG if n is NULL.
+ */
+int wncn_set_key(wncn_node_t *n, const uint8_t *key);
 
 /** Radio bytes received at `now` (any chunking), taken in by one main-loop pass. */
 void wncn_radio_in(wncn_node_t *n, uint32_t now, const uint8_t *bytes, size_t len);

@@ -51,10 +51,20 @@ class EmulatedNode:
         demultiplexer then routes bench frames that arrive with the radio bytes
         (:meth:`radio_in`), as :class:`hil.pty_board.PtyBoard` needs. ``False``: two UARTs, as
         on the Mega and the PIC32 (radio bytes go straight to the core receiver).
+    key : bytes, optional
+        32-byte link key: the node then accepts only command frames signed with it (MAVLink 2
+        signing, per-stream replay check), as the Mega and PIC32 images do; forged, unsigned and
+        replayed frames are counted in ``counters()["bad_signature"]``. ``None`` (default):
+        unsigned commands, as the Uno image (which has no signing code).
     """
 
     def __init__(
-        self, cfg: NodeConfig, t0_s: float = 0.0, clock_ppm: float = 0.0, shared_uart: bool = True
+        self,
+        cfg: NodeConfig,
+        t0_s: float = 0.0,
+        clock_ppm: float = 0.0,
+        shared_uart: bool = True,
+        key: bytes | None = None,
     ) -> None:
         mod = _module(cfg.plant)
         self._ffi, self._lib = mod.ffi, mod.lib
@@ -75,6 +85,11 @@ class EmulatedNode:
         rc = self._lib.wncn_init(self._node, int(shared_uart), self._ticks(t0_s))
         if rc != 0:
             raise RuntimeError(f"firmware start-up failed ({rc}): invalid generated configuration")
+        if key is not None and len(key) != 32:
+            raise ValueError(f"a link key has 32 bytes, not {len(key)}")
+        # Start-up installed the header's key; the co-simulation says which one (or none).
+        k = self._ffi.NULL if key is None else self._ffi.new("uint8_t[32]", list(key))
+        self._lib.wncn_set_key(self._node, k)
         self._frame = self._ffi.new("uint8_t[]", self._lib.WNC_FRAME_MAX_LEN)
         self._len = self._ffi.new("size_t *")
         self._meas = self._ffi.new("float[]", len(cfg.measured))

@@ -53,6 +53,22 @@ int wnc_app_init(wnc_app_t *app, uint32_t now) {
     return WNC_OK;
 }
 
+#if WNC_WITH_SIGNING
+int wnc_app_set_signing_key(wnc_app_t *app, const uint8_t *key) {
+    if (!app) return WNC_E_ARG;
+    memset(&app->sign, 0, sizeof app->sign);
+    if (!key) {
+        memset(app->key, 0, sizeof app->key);
+        wnc_dec_set_signing(&app->rx.dec, NULL);
+        return WNC_OK;
+    }
+    memcpy(app->key, key, sizeof app->key);
+    app->sign.secret_key = app->key;
+    wnc_dec_set_signing(&app->rx.dec, &app->sign);
+    return WNC_OK;
+}
+#endif
+
 /* x finite: not NaN, not +-inf (x - x is 0 only for finite x). */
 static int finite_f(float x) { return x - x == 0.0f; }
 

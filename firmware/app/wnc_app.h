@@ -72,6 +72,12 @@ typedef struct wnc_app {
     /* Released samples are clipped to [sample_lo, sample_hi] (SI, set at init; wnc_app.c). */
     float sample_lo[WNC_APP_N_COMMANDS];
     float sample_hi[WNC_APP_N_COMMANDS];
+#if WNC_WITH_SIGNING
+    /* Authenticated commands (wnc_app_set_signing_key()): the downlink decoder's key and replay
+     * state (per stream, firmware/core/wnc_codec.h). */
+    uint8_t key[32];                      /**< MAVLink 2 signing secret (copy) */
+    wnc_signing_t sign;                   /**< replay state; sign.secret_key points to key */
+#endif
 } wnc_app_t;
 
 /**
@@ -79,6 +85,21 @@ typedef struct wnc_app {
  * @return WNC_OK, or a core error code if the generated configuration is invalid.
  */
 int wnc_app_init(wnc_app_t *app, uint32_t now);
+
+#if WNC_WITH_SIGNING
+/**
+ * Require MAVLink 2 signed command frames (authenticated downlink): from now on the downlink
+ * decoder accepts a command frame only if it is signed with `key` and its timestamp is newer than
+ * the last accepted one of its stream; unsigned, forged and replayed frames are rejected and
+ * counted (app->rx.dec.cnt.bad_signature) and never reach the receiver. The replay state starts
+ * empty (a reboot forgets it: a frame recorded before the reboot is accepted once after it, if it
+ * is at most one minute older than the first frame accepted then; firmware/app/README.md).
+ * @param key 32-byte secret (copied), or NULL: accept unsigned commands again (signing off).
+ * @return WNC_OK; WNC_E_ARG if app is NULL.
+ * Cost: constant. Only with WNC_WITH_SIGNING (the Uno build has no signing code).
+ */
+int wnc_app_set_signing_key(wnc_app_t *app, const uint8_t *key);
+#endif
 
 /**
  * Choose the units the commands are reconstructed, saturated and held in (app->command):

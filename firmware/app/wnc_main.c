@@ -10,6 +10,10 @@
 #define WNC_APP_HIL 0
 #endif
 
+#if WNC_WITH_SIGNING && !defined(WNC_APP_SIGN_KEY)
+#error "signing build without a link key: generate wnc_app_config.h with --key (wnc keys new)"
+#endif
+
 /* Sub-slot T_s / r_p in ticks: the period of the board's tick interrupt. */
 #define SUB_TICKS (WNC_APP_SLOT_TICKS / WNC_APP_REPEATS)
 
@@ -73,6 +77,15 @@ WNC_MAIN_LINKAGE int wnc_main_init(wnc_app_t *app) {
     bsp_init(SUB_TICKS);
     int rc = wnc_app_init(app, bsp_now());
     if (rc != WNC_OK) return rc;
+#if WNC_WITH_SIGNING
+    /* Authenticated commands by default: the key of the node's key file, written into the
+     * generated configuration header (ground/protocol/node_config.py, `wnc keys new`). */
+    {
+        static const uint8_t key[32] = WNC_APP_SIGN_KEY;
+        rc = wnc_app_set_signing_key(app, key);
+        if (rc != WNC_OK) return rc;
+    }
+#endif
 #if !WNC_APP_HIL
     rc = use_pwm_units(app);
     if (rc != WNC_OK) return rc;

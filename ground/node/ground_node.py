@@ -50,6 +50,15 @@ __all__ = ["Controller", "GroundLog", "GroundNode", "link_configs"]
 Array = NDArray[np.float64]
 
 _TICK_MOD = 1 << 32
+#: 2015-01-01T00:00:00Z in Unix seconds: the epoch of MAVLink 2 signing timestamps.
+_MAVLINK_EPOCH_S = 1420070400
+
+
+def _mavlink_now() -> int:
+    """The wall clock as a MAVLink 2 signing timestamp (10 µs units since 2015-01-01)."""
+    import time
+
+    return max(int((time.time() - _MAVLINK_EPOCH_S) * 1e5), 1)
 
 
 class Controller(Protocol):
@@ -144,6 +153,12 @@ class GroundNode:
         Reconstruction of ψ (DQI per the thesis; ZOH for the comparison of §3.2.11).
     record : bool
         Keep the per-tick log (:attr:`log`).
+    key : bytes, optional
+        32-byte link key: the command frames are MAVLink 2 signed with it (the firmware of the
+        Mega, the PIC32 and the emulated node verifies them). ``None``: unsigned commands.
+    sign_timestamp : int, optional
+        First signing timestamp (10 µs units since 2015-01-01); default the wall clock, as
+        MAVLink 2 asks (a fixed value makes a co-simulation's frames reproducible).
     """
 
     def __init__(
@@ -156,6 +171,8 @@ class GroundNode:
         t0_s: float = 0.0,
         mode: Mode = Mode.DQI,
         record: bool = True,
+        key: bytes | None = None,
+        sign_timestamp: int | None = None,
     ) -> None:
         self.cfg = cfg
         self.up_cfg, self.down_cfg = link_configs(cfg)
@@ -169,6 +186,9 @@ class GroundNode:
         self._rx = Receiver(self.up_cfg, guard)
         self._recon = Reconstructor(n_psi, self.up_cfg.cycle_ticks)
         self._tx = Transmitter(self.down_cfg, 0, 0)
+        if key is not None:
+            ts = _mavlink_now() if sign_timestamp is None else int(sign_timestamp)
+            self._tx.set_signing(key, link_id=cfg.downlink_id, timestamp=ts)
         self._mode = mode
         self._need = {Mode.ZOH: 1, Mode.FOH: 2, Mode.LIN_DELAYED: 2, Mode.DQI: 3}[mode]
         self._pushed = 0

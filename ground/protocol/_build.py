@@ -39,7 +39,8 @@ CORE_FLAGS = [
     "-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion",
 ]  # fmt: skip
 #: Preprocessor defines shared by the core objects, the glue and the cdef (struct layouts).
-DEFINES: list[str] = []
+#: The ground station signs its commands (issue 12): the binding has the signing code.
+DEFINES: list[str] = ["-DWNC_WITH_SIGNING=1"]
 #: Binding-side helper compiled into the glue (not part of the core); its declaration.
 SWEEP_SOURCE = Path(__file__).with_name("_sweep.c")
 SWEEP_CDEF = """

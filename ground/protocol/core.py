@@ -346,6 +346,41 @@ class Transmitter:
         self._buf = ffi.new("uint8_t[]", MAX_FRAME_LEN)
         self._len = ffi.new("size_t *")
         self._sample = ffi.new("float[]", MAX_SIGNALS)
+        # The key and the signing state, kept alive while the C transmitter points to them.
+        self._key: Any = None
+        self._signing: Any = None
+
+    def set_signing(self, key: bytes | None, link_id: int = 0, timestamp: int = 1) -> None:
+        """Sign every following frame (MAVLink 2 signing, ``wnc_tx_set_signing``), or stop.
+
+        Parameters
+        ----------
+        key : bytes or None
+            The 32-byte secret (:func:`ground.protocol.link_key.load_key`); ``None``: unsigned.
+        link_id : int
+            MAVLink signing link id (0..255), part of the receiver's replay stream.
+        timestamp : int
+            First signing timestamp (10 µs units since 2015-01-01, 48 bit); the core adds one
+            per frame. A station should start at its wall clock (MAVLink 2), so that its frames
+            are newer than those of an earlier session.
+
+        Raises
+        ------
+        ValueError
+            On a key that is not 32 bytes, a link id or timestamp out of range.
+        """
+        if key is None:
+            lib.wnc_tx_set_signing(self._tx, ffi.NULL)
+            self._key = self._signing = None
+            return
+        if len(key) != 32 or not 0 <= link_id <= 255 or not 0 <= timestamp < 1 << 48:
+            raise ValueError("signing needs a 32-byte key, link id 0..255, a 48-bit timestamp")
+        self._key = ffi.new("uint8_t[32]", list(key))
+        self._signing = ffi.new("wnc_signing_t *")
+        self._signing.secret_key = self._key
+        self._signing.timestamp = timestamp
+        self._signing.link_id = link_id
+        lib.wnc_tx_set_signing(self._tx, self._signing)
 
     def tick(self, now: int, sample: NDArray[Any] | list[float]) -> bytes | None:
         """Advance to ``now``; return the frame due, if any.

@@ -229,7 +229,7 @@ def _c_float(x: float) -> str:
     return (text if any(ch in text for ch in ".e") else text + ".0") + "f"
 
 
-def render_header(cfg: NodeConfig, source: str) -> str:
+def render_header(cfg: NodeConfig, source: str, key: bytes | None = None) -> str:
     """C header ``wnc_app_config.h`` for the firmware application.
 
     Parameters
@@ -238,6 +238,10 @@ def render_header(cfg: NodeConfig, source: str) -> str:
         The node description.
     source : str
         Name of the description it came from, written in the "generated from" comment.
+    key : bytes, optional
+        The 32-byte link key (:func:`ground.protocol.link_key.load_key`): written as
+        ``WNC_APP_SIGN_KEY``, which the images built with ``WNC_WITH_SIGNING=1`` verify command
+        frames with. ``None``: no key macro (a signing build then stops with ``#error``).
 
     Returns
     -------
@@ -282,9 +286,16 @@ def render_header(cfg: NodeConfig, source: str) -> str:
         "#define WNC_APP_CMD_MAX { " + ", ".join(_c_float(c.max) for c in cfg.commands) + " }",
         "#define WNC_APP_CMD_SAFE { " + ", ".join(_c_float(c.safe) for c in cfg.commands) + " }",
         "",
-        "#endif /* WNC_APP_CONFIG_H */",
-        "",
     ]
+    if key is not None:
+        if len(key) != 32:
+            raise ValueError(f"a link key has 32 bytes, not {len(key)}")
+        lines += [
+            "/* MAVLink 2 signing secret of the command link (the key file): secret. */",
+            "#define WNC_APP_SIGN_KEY { " + ", ".join(f"0x{b:02x}u" for b in key) + " }",
+            "",
+        ]
+    lines += ["#endif /* WNC_APP_CONFIG_H */", ""]
     return "\n".join(lines)
 
 
@@ -355,11 +366,24 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("kind", choices=["header", "dbc"])
     ap.add_argument("config", type=Path)
     ap.add_argument("out", type=Path)
+    ap.add_argument("--key", type=Path, help="link key file (wnc keys new) for the header")
     args = ap.parse_args(argv)
     cfg = load_node_config(args.config)
+    key = None
+    if args.key is not None:
+        from ground.protocol.link_key import KeyFileError, load_key
+
+        try:
+            key = load_key(args.key)
+        except KeyFileError as exc:
+            raise SystemExit(f"error: {exc}") from None
     args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.kind == "header":
-        args.out.write_text(render_header(cfg, str(args.config)))
+        # Mode 0600: the header carries the secret when a key is given.
+        text = render_header(cfg, str(args.config), key)
+        args.out.touch(mode=0o600)
+        args.out.chmod(0o600 if key is not None else 0o644)
+        args.out.write_text(text)
     else:
         args.out.write_text(bench_database(cfg).as_dbc_string())
 
