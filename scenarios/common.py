@@ -17,6 +17,7 @@ from scenarios.controllers import LoopDesign
 from scenarios.registry import Row, ScenarioOptions, ScenarioResult
 
 __all__ = [
+    "attack_spec",
     "delay_block",
     "delay_histogram",
     "delay_rows",
@@ -169,6 +170,30 @@ def radio_params(radio: Any | None) -> Any:
     return load_radio_params(**radio)
 
 
+def attack_spec(opts: ScenarioOptions) -> Any:
+    """The attack of the options (:class:`emulator.radio.attacker.AttackSpec`), or ``None``.
+
+    Parameters
+    ----------
+    opts : ScenarioOptions
+        Common options (``attack``: ``KIND[:START[:STOP]]``).
+
+    Returns
+    -------
+    AttackSpec or None
+
+    Raises
+    ------
+    ValueError
+        One sentence, for a malformed ``attack``.
+    """
+    if opts.attack is None:
+        return None
+    from emulator.radio.attacker import parse_attack
+
+    return parse_attack(opts.attack)
+
+
 def loop_kwargs(opts: ScenarioOptions, d: dict[str, Any], node: bool = True) -> dict[str, Any]:
     """The keyword arguments of :func:`emulator.cosim.loop.run_loop` the common options set.
 
@@ -185,8 +210,9 @@ def loop_kwargs(opts: ScenarioOptions, d: dict[str, Any], node: bool = True) -> 
     Returns
     -------
     dict
-        ``seed``, ``warmup_s``, ``distance_m``, ``radio_params``, ``scheme`` (and
-        ``node_factory``, ``progress`` with ``node``).
+        ``seed``, ``warmup_s``, ``distance_m``, ``radio_params``, ``scheme``, ``key`` (with
+        signing; emulated firmware only) (and ``node_factory``, ``progress``, ``attack`` with
+        ``node``).
     """
     kw: dict[str, Any] = {
         "seed": opts.seed,
@@ -198,6 +224,13 @@ def loop_kwargs(opts: ScenarioOptions, d: dict[str, Any], node: bool = True) -> 
     if node:
         kw["node_factory"] = opts.node_factory
         kw["progress"] = opts.progress
+        kw["attack"] = attack_spec(opts)
+    # Authenticated commands by default, where the plant side is the emulated firmware (a board
+    # in the loop runs its -hil image, which the ground drives unsigned).
+    if opts.signing and opts.scheme and opts.node_factory is None:
+        from ground.protocol.link_key import load_key
+
+        kw["key"] = load_key()
     return kw
 
 

@@ -18,6 +18,7 @@ from emulator.cosim.loop import run_loop
 from emulator.cosim.output import split_samples, write_run
 from emulator.cosim.plots import Curve, Figure, write_figures
 from scenarios.common import (
+    attack_spec,
     delay_block,
     delay_histogram,
     delay_rows,
@@ -118,8 +119,9 @@ def crane_steps(
     common = loop_kwargs(opts, d, node=False)
     node, progress = opts.node_factory, opts.progress
     run = run_loop(
-        loop, cfg, plant, loop.op.x, omega, T, dt, progress=progress, node_factory=node, **common
-    )
+        loop, cfg, plant, loop.op.x, omega, T, dt, progress=progress, node_factory=node,
+        attack=attack_spec(opts), **common,
+    )  # fmt: skip
     ref = linear_reference(loop, omega, T, dt)
     res = run.result
     y_nl = run.y

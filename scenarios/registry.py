@@ -52,6 +52,13 @@ class ScenarioOptions:
         Plant-ground distance, in m (``None``: ``data/scenarios.toml``).
     radio : mapping, optional
         Radio parameter overrides (:func:`emulator.radio.load_radio_params` keywords).
+    signing : bool
+        Authenticated commands (default): the ground signs them with the link key
+        (:func:`ground.protocol.link_key.load_key`) and the emulated firmware accepts only signed
+        ones. Off: unsigned commands, as with the Uno.
+    attack : str, optional
+        An attacker on the command channel, ``KIND[:START[:STOP]]``
+        (:func:`emulator.radio.attacker.parse_attack`), in the scenario's main run.
     """
 
     seed: int = 1
@@ -62,6 +69,8 @@ class ScenarioOptions:
     node_factory: Callable[..., Any] | None = None
     distance_m: float | None = None
     radio: Mapping[str, float] | None = None
+    signing: bool = True
+    attack: str | None = None
 
 
 class Row(NamedTuple):

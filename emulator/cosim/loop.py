@@ -146,6 +146,8 @@ def run_loop(
     zoh: bool = False,
     node_factory: Callable[[NodeConfig, float], Any] | None = None,
     progress: Callable[[float], None] | None = None,
+    key: bytes | None = None,
+    attack: Any | None = None,
 ) -> LoopRun:
     """Run one closed loop end to end.
 
@@ -191,12 +193,36 @@ def run_loop(
         firmware (:class:`~emulator.node.emulated.EmulatedNode`).
     progress : callable, optional
         Progress callback (simulated time).
+    key : bytes, optional
+        32-byte link key: the ground node signs its commands (MAVLink 2) and the emulated
+        firmware accepts only signed ones (authenticated commands, issue 12). ``None``: unsigned,
+        as with the Uno. With a ``node_factory`` the node is given only ``(cfg, t0_s)``: it must
+        verify with the same key itself. The signing timestamps start at a fixed value (the run
+        is reproducible byte for byte).
+    attack : AttackSpec, optional
+        An attacker on the command channel (:mod:`emulator.radio.attacker`: ``inject`` forges
+        commands of each command's ``max``, ``replay``, ``jam``, ``jam-reactive``); its report is
+        ``counters["attack"]``. With the scheme on only. If the radio parameters charge 802.15.4
+        link-layer security (``mac_security_bytes > 0``), the plant's radio discards the
+        attacker's frames (it lacks the network key).
 
     Returns
     -------
     LoopRun
     """
     up, down = radio_networks(seed, distance_m, radio_params)
+    channel: Any = None
+    if attack is not None:
+        if not scheme:
+            raise ValueError("an attack needs the transmission scheme (not --no-scheme)")
+        from emulator.cosim.attack import command_forger
+        from emulator.radio.attacker import AttackedChannel
+
+        forge = command_forger(cfg) if attack.kind == "inject" else None
+        channel = down = AttackedChannel(
+            down, attack, GROUND_NODE, PLANT_NODE, t_offset_s=float(warmup_s), forge=forge,
+            link_security=down.params.mac_security_bytes > 0,
+        )  # fmt: skip
     ctrl = loop.controller(cfg.sub_s, delayless=delayless)
     psi_bar, u_bar = loop.psi_bar, loop.u_bar
     t0 = 0.0
@@ -217,9 +243,13 @@ def run_loop(
     elif scheme:
         from emulator.node.emulated import EmulatedNode
 
-        factory = node_factory if node_factory is not None else EmulatedNode
-        pnode = factory(cfg, t0)
-        gnode = GroundNode(cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0)
+        if node_factory is not None:
+            pnode = node_factory(cfg, t0)
+        else:
+            pnode = EmulatedNode(cfg, t0, key=key)
+        gnode = GroundNode(
+            cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0, key=key, sign_timestamp=1
+        )
     else:
         from emulator.cosim.baseline import BaselineGround, BaselinePlantNode
 
@@ -251,6 +281,9 @@ def run_loop(
         else gnode.delay_report(res, pnode)
     )
     counters = run_counters(res, gnode, pnode)
+    counters["signed_commands"] = key is not None and scheme and not zoh
+    if channel is not None:
+        counters["attack"] = channel.report()
     return LoopRun(
         result=res,
         t_ground=tg,

@@ -168,8 +168,12 @@ class _Node:
         "nb",
         "position_m",
         "queue",
+        "reaction_s",
         "rx_lock",
+        "t_off_s",
+        "t_on_s",
         "tx_power_dbm",
+        "victims",
     )
 
     def __init__(
@@ -190,6 +194,10 @@ class _Node:
         self.deaf_until = -math.inf  # not listening before this time (own TX + turnaround)
         self.ifs_until = -math.inf  # no CSMA-CA before this time (IFS after the last frame)
         self.rx_lock: _Tx | None = None  # frame the receiver is locked on
+        self.t_on_s = -math.inf  # interferer / jammer: active in [t_on_s, t_off_s)
+        self.t_off_s = math.inf
+        self.reaction_s = 0.0  # reactive jammer: delay from a frame's first bit to its burst
+        self.victims: frozenset[int] | None = None  # reactive jammer: senders it reacts to
 
 
 class RadioNetwork:
@@ -239,6 +247,7 @@ class RadioNetwork:
         self._ge: dict[tuple[int, int], GilbertElliott] = {}
         self._ge_on = params.ge_p_good_to_bad > 0.0 or params.ge_loss_good > 0.0
         self._tge: TimeGilbertElliott | None = None  # created at start (needs the start time)
+        self._reactive: list[_Node] = []  # reactive jammers (add_reactive_jammer)
 
     # ------------------------------------------------------------------ set-up
     def add_node(
@@ -282,6 +291,9 @@ class RadioNetwork:
         duty_cycle: float,
         burst_s: float,
         tx_power_dbm: float | None = None,
+        *,
+        t_on_s: float = -math.inf,
+        t_off_s: float = math.inf,
     ) -> None:
         """Add a non-802.15.4 interferer: bursts of ``burst_s``, exponential idle gaps.
 
@@ -301,14 +313,71 @@ class RadioNetwork:
             Burst length, s (> 0).
         tx_power_dbm : float, optional
             Default ``params.tx_power_dbm``.
+        t_on_s, t_off_s : float, optional
+            Active only in ``[t_on_s, t_off_s)`` (a jammer switched on and off; default always):
+            the first burst starts at ``t_on_s`` (or in the stationary state if the network
+            starts later), the last one is cut at ``t_off_s``. ``duty_cycle = 1`` is a
+            continuous jammer.
         """
         if not 0.0 < duty_cycle <= 1.0 or burst_s <= 0.0:
             raise ValueError("need 0 < duty_cycle <= 1 and burst_s > 0")
+        if not t_on_s < t_off_s:
+            raise ValueError("need t_on_s < t_off_s")
         self.add_node(name, position_m, tx_power_dbm)
         node = self._by_name[name]
         node.interferer = True
         node.duty_cycle = float(duty_cycle)
         node.burst_s = float(burst_s)
+        node.t_on_s, node.t_off_s = float(t_on_s), float(t_off_s)
+
+    def add_reactive_jammer(
+        self,
+        name: str,
+        position_m: float | Sequence[float],
+        t_on_s: float,
+        t_off_s: float,
+        *,
+        reaction_s: float = 128e-6,
+        victims: Sequence[str] | None = None,
+        tx_power_dbm: float | None = None,
+    ) -> None:
+        """Add a reactive jammer: it senses the first bit of a frame and covers the rest of it.
+
+        From ``reaction_s`` after the first bit of every 802.15.4 transmission (data or ACK)
+        that a node in ``victims`` starts while the jammer is active (``[t_on_s, t_off_s)``),
+        the jammer sends a non-802.15.4 burst until that transmission's last bit (the frame
+        then sees it as interference, chunk by chunk, in its SINR). It does not sense the
+        channel, is never locked on, and its own bursts do not trigger it. Sensing is assumed
+        perfect (every frame of a victim, whatever the distance): an upper bound on what such a
+        jammer achieves.
+
+        Parameters
+        ----------
+        name : str
+        position_m : float or (float, float)
+        t_on_s, t_off_s : float
+            Active interval, s.
+        reaction_s : float
+            From the frame's first bit to the burst, s (default 128 µs: the 4-symbol preamble
+            plus 4 symbols of decision).
+        victims : sequence of str, optional
+            Senders it reacts to (default: every 802.15.4 node).
+        tx_power_dbm : float, optional
+            Default ``params.tx_power_dbm``.
+        """
+        if not t_on_s < t_off_s or reaction_s < 0.0:
+            raise ValueError("need t_on_s < t_off_s and reaction_s >= 0")
+        self.add_node(name, position_m, tx_power_dbm)
+        node = self._by_name[name]
+        node.interferer = True
+        node.t_on_s, node.t_off_s = float(t_on_s), float(t_off_s)
+        node.reaction_s = float(reaction_s)
+        if victims is not None:
+            try:
+                node.victims = frozenset(self._by_name[v].index for v in victims)
+            except KeyError as exc:
+                raise ValueError(f"unknown victim node {exc.args[0]!r}") from None
+        self._reactive.append(node)
 
     # ------------------------------------------------------------------ public API
     @property
@@ -427,7 +496,9 @@ class RadioNetwork:
         """
         if until_t_s < self._now:
             raise ValueError(f"cannot advance back to {until_t_s} s from {self._now} s")
-        if math.isinf(until_t_s) and any(n.interferer for n in self._nodes):
+        if math.isinf(until_t_s) and any(
+            n.interferer and n.duty_cycle > 0.0 and math.isinf(n.t_off_s) for n in self._nodes
+        ):
             raise ValueError("an interferer never stops: advance to a finite time")
         if not self._started:
             self._start()
@@ -488,7 +559,7 @@ class RadioNetwork:
                     self._rx_dbm[a.index][b.index] = a.tx_power_dbm - loss
                     self._rx_mw[a.index][b.index] = float(dbm_to_mw(a.tx_power_dbm - loss))
         for node in self._nodes:
-            if node.interferer:
+            if node.interferer and node.duty_cycle > 0.0:
                 self._start_interferer(node)
 
     def _push(self, t: float, kind: int, node: int, obj: object) -> None:
@@ -516,6 +587,11 @@ class RadioNetwork:
     def _on_rx_start(self, node: _Node, t: float, tx: object) -> None:
         """First bit of ``tx`` (sent by ``node``): every listening, unlocked node locks on it."""
         assert isinstance(tx, _Tx)
+        for jam in self._reactive:
+            if jam.t_on_s <= t < jam.t_off_s and (jam.victims is None or node.index in jam.victims):
+                start = t + jam.reaction_s
+                if start < tx.t_end:
+                    self._register(jam.index, start, tx.t_end, lockable=False)
         rx_dbm, sens = self._rx_dbm[node.index], self._sensitivity_dbm
         for other in self._nodes:
             if other is node or other.interferer or other.deaf_until > t:
@@ -792,17 +868,25 @@ class RadioNetwork:
 
     def _start_interferer(self, node: _Node) -> None:
         t = self._now
+        if t >= node.t_off_s:  # switched off before the network started
+            return
+        if node.t_on_s > t:  # switched on later: its first burst starts then
+            self._push(node.t_on_s, _EV_INTERFERER, node.index, None)
+            return
         if self._u_intf() < node.duty_cycle:  # stationary start: inside a burst
             residual = self._u_intf() * node.burst_s
-            self._register(node.index, t, t + residual, lockable=False)
+            self._register(node.index, t, min(t + residual, node.t_off_s), lockable=False)
             t_next = t + residual + self._exp_gap(node)
         else:
             t_next = t + self._exp_gap(node)
-        self._push(t_next, _EV_INTERFERER, node.index, None)
+        if t_next < node.t_off_s:
+            self._push(t_next, _EV_INTERFERER, node.index, None)
 
     def _exp_gap(self, node: _Node) -> float:
         return -self._gap_mean_s(node) * math.log1p(-self._u_intf())
 
     def _on_interferer(self, node: _Node, t: float, _: object) -> None:
-        self._register(node.index, t, t + node.burst_s, lockable=False)
-        self._push(t + node.burst_s + self._exp_gap(node), _EV_INTERFERER, node.index, None)
+        self._register(node.index, t, min(t + node.burst_s, node.t_off_s), lockable=False)
+        t_next = t + node.burst_s + self._exp_gap(node)
+        if t_next < node.t_off_s:
+            self._push(t_next, _EV_INTERFERER, node.index, None)

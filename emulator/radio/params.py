@@ -45,6 +45,7 @@ _INT_FIELDS = frozenset(
         "turnaround_symbols",
         "cca_symbols",
         "mac_overhead_bytes",
+        "mac_security_bytes",
         "ack_frame_bytes",
         "unit_backoff_symbols",
         "ack_wait_symbols",
@@ -80,6 +81,9 @@ class RadioParams:
         aTurnaroundTime and CCA duration.
     mac_overhead_bytes, ack_frame_bytes : int
         MAC header + FCS of a data frame; whole ACK frame including the PHY header.
+    mac_security_bytes : int
+        Auxiliary security header + MIC added to every data frame by 802.15.4 link-layer
+        security (AES-CCM*); 0 when off.
     unit_backoff_symbols, ack_wait_symbols : int
         aUnitBackoffPeriod and macAckWaitDuration.
     max_frame_retries, mac_min_be, mac_max_be, mac_max_csma_backoffs : int
@@ -120,6 +124,7 @@ class RadioParams:
     turnaround_symbols: int
     cca_symbols: int
     mac_overhead_bytes: int
+    mac_security_bytes: int
     ack_frame_bytes: int
     unit_backoff_symbols: int
     ack_wait_symbols: int
@@ -183,6 +188,8 @@ class RadioParams:
             raise ValueError("capture_threshold_db must be >= 0 (inf disables capture)")
         if min(self.lifs_symbols, self.sifs_symbols, self.max_sifs_frame_bytes) < 0:
             raise ValueError("interframe spacings and aMaxSIFSFrameSize must be >= 0")
+        if self.mac_security_bytes < 0:
+            raise ValueError("mac_security_bytes must be >= 0")
         if self.bit_rate_bps <= 0.0 or self.symbol_s <= 0.0:
             raise ValueError("bit rate and symbol time must be > 0")
 
@@ -259,7 +266,7 @@ class RadioParams:
     @cached_property
     def max_payload_bytes(self) -> int:
         """Largest payload that fits a data frame (aMaxPHYPacketSize - MAC overhead)."""
-        return self.max_psdu_bytes - self.mac_overhead_bytes
+        return self.max_psdu_bytes - self.mac_overhead_bytes - self.mac_security_bytes
 
     def psdu_bytes(self, payload_bytes: int) -> int:
         """PSDU length of a data frame carrying ``payload_bytes`` (padded to the minimum).
@@ -272,7 +279,9 @@ class RadioParams:
         Returns
         -------
         int
-            ``max(mac_overhead_bytes + payload_bytes, min_frame_bytes)``, in bytes.
+            ``max(mac_overhead_bytes + mac_security_bytes + payload_bytes, min_frame_bytes)``,
+            in bytes (``mac_security_bytes``: the auxiliary security header and MIC of 802.15.4
+            link-layer security, 0 when it is off).
 
         Raises
         ------
@@ -284,7 +293,8 @@ class RadioParams:
                 f"payload of {payload_bytes} B does not fit a frame"
                 f" (max {self.max_payload_bytes} B)"
             )
-        return max(self.mac_overhead_bytes + payload_bytes, self.min_frame_bytes)
+        overhead = self.mac_overhead_bytes + self.mac_security_bytes
+        return max(overhead + payload_bytes, self.min_frame_bytes)
 
     def frame_airtime_s(self, psdu_bytes: int) -> float:
         """Airtime of a PPDU with a PSDU of ``psdu_bytes``: ``(SHR+PHR + N) * 8 / rate``.

@@ -29,6 +29,18 @@ _RADIO = typer.Option(
 _NOSCHEME = typer.Option(
     False, "--no-scheme", help="Baseline: plain periodic sends, ZOH at the receivers."
 )
+_ATTACK = typer.Option(
+    None,
+    "--attack",
+    metavar="KIND[:START[:STOP]]",
+    help="Attacker on the command channel: inject|replay|jam|jam-reactive, in the window"
+    " START..STOP s after the release (default the whole run).",
+)
+_NOSIGN = typer.Option(
+    False,
+    "--no-signing",
+    help="Unsigned commands (as the Uno); default: signed with the link key (wnc keys new).",
+)
 
 
 def _fmt(v: Any) -> str:
@@ -124,6 +136,23 @@ def _option(extra: Any) -> typer.models.OptionInfo:
     return typer.Option(default, flag, help=extra.help)
 
 
+def _check_security(attack: str | None, no_scheme: bool, no_signing: bool) -> None:
+    """Check --attack and the link key before any work: one sentence on stderr, exit 2."""
+    from emulator.radio.attacker import parse_attack
+    from ground.protocol.link_key import KeyFileError, load_key
+
+    try:
+        if attack is not None:
+            parse_attack(attack)
+            if no_scheme:
+                raise ValueError("--attack needs the transmission scheme (drop --no-scheme)")
+        if not no_signing and not no_scheme:
+            load_key()
+    except (ValueError, KeyFileError) as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        raise typer.Exit(code=2) from None
+
+
 def _command(scenario: Any) -> Callable[..., None]:
     """``wnc sim <name>``: the common options, the scenario's own, then distance and radio."""
     P = inspect.Parameter
@@ -133,6 +162,8 @@ def _command(scenario: Any) -> Callable[..., None]:
         P("duration", P.KEYWORD_ONLY, default=_DUR, annotation=float),
         P("as_json", P.KEYWORD_ONLY, default=_JSON, annotation=bool),
         P("no_scheme", P.KEYWORD_ONLY, default=_NOSCHEME, annotation=bool),
+        P("attack", P.KEYWORD_ONLY, default=_ATTACK, annotation=str),
+        P("no_signing", P.KEYWORD_ONLY, default=_NOSIGN, annotation=bool),
     ]
     for extra in scenario.extras:
         params.append(P(extra.name, P.KEYWORD_ONLY, default=_option(extra), annotation=extra.kind))
@@ -146,10 +177,13 @@ def _command(scenario: Any) -> Callable[..., None]:
             msg = extra.check(value) if extra.check is not None and value is not None else None
             if msg:
                 raise typer.BadParameter(msg)
+        _check_security(kw["attack"], kw["no_scheme"], kw["no_signing"])
         options: dict[str, Any] = {
             "seed": kw["seed"],
             "duration_s": kw["duration"],
             "scheme": not kw["no_scheme"],
+            "signing": not kw["no_signing"],
+            "attack": kw["attack"],
             **{e.name: kw[e.name] for e in scenario.extras},
         }
         if scenario.radio_options:
