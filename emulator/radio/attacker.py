@@ -214,8 +214,12 @@ class AttackedChannel:
     def send(
         self, t_s: float, src: str, dst: str, payload: bytes, *, ack_request: bool = True
     ) -> int:
-        """:meth:`RadioNetwork.send` (same arguments and frame id returned); a frame of the
-        victim link is also captured, and the attacker reacts to it (inject, replay)."""
+        """Queue a frame (:meth:`RadioNetwork.send`); capture it if it is of the victim link.
+
+        The attacker reacts to a captured frame (``inject``: the forger's frames; ``replay``: the
+        same bytes later). ``t_s``, ``src``, ``dst``, ``payload`` and ``ack_request`` and the
+        frame id returned are those of :meth:`RadioNetwork.send`.
+        """
         fid = self._net.send(t_s, src, dst, payload, ack_request=ack_request)
         if src == self._src and dst == self._dst:
             self.captured += 1

@@ -92,8 +92,8 @@ int wnc_app_init(wnc_app_t *app, uint32_t now);
  * decoder accepts a command frame only if it is signed with `key` and its timestamp is newer than
  * the last accepted one of its stream; unsigned, forged and replayed frames are rejected and
  * counted (app->rx.dec.cnt.bad_signature) and never reach the receiver. The replay state starts
- * empty (a reboot forgets it: a frame recorded before the reboot is accepted once after it, if it
- * is at most one minute older than the first frame accepted then; firmware/app/README.md).
+ * empty: after a reboot, recorded frames are accepted again in timestamp order until the first
+ * genuine (newer) one arrives (firmware/app/README.md, "What signing does not protect").
  * @param key 32-byte secret (copied), or NULL: accept unsigned commands again (signing off).
  * @return WNC_OK; WNC_E_ARG if app is NULL.
  * Cost: constant. Only with WNC_WITH_SIGNING (the Uno build has no signing code).
