@@ -167,3 +167,12 @@ def test_sim_cli_checks_attack_and_key_before_work(
     res = runner.invoke(app, ["sim", "crane-steps", "--duration", "0.1"])
     assert res.exit_code == 2
     assert res.output.startswith("error: key file") and "wnc keys new" in res.output
+
+
+def test_signed_commands_carry_13_more_bytes(loop) -> None:
+    _, run = loop
+    signed = {len(f) for _, f in run(True).result.downlink_sent}
+    plain = {len(f) for _, f in run(False).result.downlink_sent}
+    assert plain == {24, 19} and signed == {37, 32}  # WNC_SLOT, WNC_DONE (+ link id, ts, sig)
+    assert run(True).counters["signed_commands"] and not run(False).counters["signed_commands"]
+    assert {len(f) for _, f in run(True).result.uplink_sent} <= {24, 19}  # uplink unsigned

@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from ground.cli.main import app
 from ground.protocol import core
-from ground.protocol._build import HEADERS, INCLUDE_DIRS
+from ground.protocol._build import DEFINES, HEADERS, INCLUDE_DIRS
 from ground.protocol._cdef import host_cc
 from ground.protocol.fig33 import fig33_rows
 from ground.protocol.reference import Scheme, reconstruct, test_signal
@@ -26,7 +26,8 @@ def _declared_functions() -> set[str]:
     names: set[str] = set()
     for header in HEADERS:
         text = re.sub(r"/\*.*?\*/", "", header.read_text(), flags=re.DOTALL)
-        # Only the default configuration's API (signing code is compiled out by default).
+        # The signing API is bound too (the binding is built with DEFINES, WNC_WITH_SIGNING=1);
+        # checked for the configuration every build has.
         text = re.sub(r"#if WNC_WITH_SIGNING.*?#endif", "", text, flags=re.DOTALL)
         names.update(m.group(1) for m in _PROTOTYPE.finditer(text) if "#define" not in m.group(0))
     return names
@@ -54,7 +55,9 @@ def test_struct_sizes_match_a_plain_c_build(tmp_path: Path) -> None:
     )
     exe = tmp_path / "sizes"
     includes = [f"-I{d}" for d in INCLUDE_DIRS]
-    subprocess.run([*host_cc(), "-std=c99", *includes, str(src), "-o", str(exe)], check=True)
+    # With the binding's defines (WNC_WITH_SIGNING=1: the structs carry the signing state).
+    cmd = [*host_cc(), "-std=c99", *DEFINES, *includes, str(src), "-o", str(exe)]
+    subprocess.run(cmd, check=True)
     sizes = [int(x) for x in subprocess.run([str(exe)], capture_output=True, text=True,
                                             check=True).stdout.split()]  # fmt: skip
     assert sizes == [core.ffi.sizeof(t) for t in _STRUCTS]
