@@ -36,20 +36,24 @@ __all__ = ["cycle_sample_times", "fitted_delay_s", "link_report", "summary_stats
 Array = NDArray[np.float64]
 
 
-def cycle_sample_times(sent: Sequence[tuple[float, bytes]]) -> dict[int, float]:
+def cycle_sample_times(
+    sent: Sequence[tuple[float, bytes]], key: bytes | None = None
+) -> dict[int, float]:
     """Instant of the first frame of every cycle among the frames a transmitter emitted.
 
     Parameters
     ----------
     sent : sequence of (float, bytes)
         ``(t, frame)`` as handed to the radio.
+    key : bytes, optional
+        The link key the frames are signed with (signed commands); ``None``: unsigned frames.
 
     Returns
     -------
     dict
         Cycle number → instant [s] (the transmitter samples at its first frame of a cycle).
     """
-    dec = Decoder()
+    dec = Decoder(key)
     first: dict[int, float] = {}
     for t, frame in sent:
         for fr in dec.push(frame):

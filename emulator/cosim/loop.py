@@ -198,7 +198,8 @@ def run_loop(
         firmware accepts only signed ones (authenticated commands, issue 12). ``None``: unsigned,
         as with the Uno. With a ``node_factory`` the node is given only ``(cfg, t0_s)``: it must
         verify with the same key itself. The signing timestamps start at a fixed value (the run
-        is reproducible byte for byte).
+        is reproducible byte for byte). Ignored with a ``node_factory`` (its node verifies
+        nothing: a board's ``-hil`` image, the binding's ZOH node).
     attack : AttackSpec, optional
         An attacker on the command channel (:mod:`emulator.radio.attacker`: ``inject`` forges
         commands of each command's ``max``, ``replay``, ``jam``, ``jam-reactive``); its report is
@@ -239,11 +240,14 @@ def run_loop(
         from ground.protocol.core import Mode
 
         pnode = ZohPlantNode(cfg, t0_s=t0)
+        key = None  # the binding's ZOH node verifies no signature
         gnode = GroundNode(cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0, mode=Mode.ZOH)
     elif scheme:
         from emulator.node.emulated import EmulatedNode
 
         if node_factory is not None:
+            # Another plant-side node (a board, the binding's ZOH node) verifies no signature.
+            key = None
             pnode = node_factory(cfg, t0)
         else:
             pnode = EmulatedNode(cfg, t0, key=key)
@@ -381,7 +385,7 @@ def scheme_delays(
             rel_down.append((t, rel - 1, None, inc == prev_inc))
         prev_rel, prev_inc = rel, inc
     down = link_report(
-        cycle_sample_times(res.downlink_sent),
+        cycle_sample_times(res.downlink_sent, gnode.key),
         rel_down,
         down_cycle,
         cfg.sub_s,

@@ -186,6 +186,8 @@ class GroundNode:
         self._rx = Receiver(self.up_cfg, guard)
         self._recon = Reconstructor(n_psi, self.up_cfg.cycle_ticks)
         self._tx = Transmitter(self.down_cfg, 0, 0)
+        #: the link key its commands are signed with (``None``: unsigned)
+        self.key = None if key is None else bytes(key)
         if key is not None:
             ts = _mavlink_now() if sign_timestamp is None else int(sign_timestamp)
             self._tx.set_signing(key, link_id=cfg.downlink_id, timestamp=ts)

@@ -272,12 +272,28 @@ def encode_frame(frame: Frame) -> bytes:
 
 
 class Decoder:
-    """Incremental byte decoder (``wnc_dec_t``) with the core's rejection counters."""
+    """Incremental byte decoder (``wnc_dec_t``) with the core's rejection counters.
 
-    def __init__(self) -> None:
+    Parameters
+    ----------
+    key : bytes, optional
+        32-byte link key: accept only frames MAVLink 2 signed with it, newer than the last one
+        of their stream (``wnc_dec_set_signing``). ``None``: unsigned frames only.
+    """
+
+    def __init__(self, key: bytes | None = None) -> None:
         self._d = ffi.new("wnc_dec_t *")
         self._out = ffi.new("wnc_frame_t *")
         lib.wnc_dec_init(self._d)
+        self._key: Any = None  # key and replay state, alive while the decoder points to them
+        self._signing: Any = None
+        if key is not None:
+            if len(key) != 32:
+                raise ValueError(f"a link key has 32 bytes, not {len(key)}")
+            self._key = ffi.new("uint8_t[32]", list(key))
+            self._signing = ffi.new("wnc_signing_t *")
+            self._signing.secret_key = self._key
+            lib.wnc_dec_set_signing(self._d, self._signing)
 
     def push(self, data: bytes) -> list[Frame]:
         """Feed bytes; return the frames that completed.
