@@ -14,6 +14,6 @@
 #define BENCH_CYCLE 70u
 #define BENCH_DELAY 2u
 
-static const wnc_link_cfg_t bench_cfg = {BENCH_T_S, BENCH_N_S, BENCH_R_P, 1u, 1u, 1u};
+static const wnc_link_cfg_t bench_cfg = {BENCH_T_S, BENCH_N_S, BENCH_R_P, 1u, 1u, 1u, 0u, {0u}};
 
 #endif

@@ -52,7 +52,7 @@ static wnc_recon_t recon;
 
 static void __attribute__((noinline)) exercise(void)
 {
-    const wnc_link_cfg_t cfg = {10u, 6u, 2u, 1u, 1u, 1u};
+    const wnc_link_cfg_t cfg = {10u, 6u, 2u, 1u, 1u, 1u, 0u, {0u}};
     float sample[6] = {1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f};
     uint8_t buf[WNC_FRAME_MAX_LEN];
     size_t len;

@@ -32,7 +32,8 @@ int main(void) {
     static wnc_app_t app;
     static wnc_tx_t ground;
     const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
-                                 WNC_APP_DOWNLINK_ID, 255u, 190u};
+                                 WNC_APP_DOWNLINK_ID, 255u, 190u,
+    WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
     if (wnc_app_init(&app, 0u) != WNC_OK || wnc_tx_init(&ground, &down, 0u, 0u) != WNC_OK) {
         return 1;
     }

@@ -78,8 +78,10 @@ def run_loop(
     LoopRecord
     """
     tick_hz = cfg.tick_hz
-    up = LinkConfig(cfg.slot_ticks, len(cfg.measured), cfg.repeats, cfg.uplink_id)
-    down = LinkConfig(cfg.slot_ticks, len(cfg.commands), cfg.repeats, cfg.downlink_id)
+    up = LinkConfig(cfg.slot_ticks, len(cfg.measured), cfg.repeats, cfg.uplink_id,
+                    groups=cfg.uplink_link_groups)  # fmt: skip
+    down = LinkConfig(cfg.slot_ticks, len(cfg.commands), cfg.repeats, cfg.downlink_id,
+                      groups=cfg.downlink_link_groups)  # fmt: skip
     ground_rx = Receiver(up)
     t0_ground_s = 0.0123  # the ground's cycles start at an arbitrary instant
     ground_tx = Transmitter(down, t0=round(t0_ground_s * tick_hz))

@@ -9,4 +9,11 @@
 
 #define WNC_CRC16_STEP(crc, byte) ((crc) = _crc_ccitt_update((crc), (byte)))
 
+/* No slot groups unless the build asks for them (-DWNC_MAX_GROUP=n, the firmware of a grouped
+ * node: mk/firmware.mk takes n from its node description): the group code costs about 600 B of
+ * the core's 6 KB flash budget on the atmega328p, which a thesis-layout node does not need. */
+#ifndef WNC_MAX_GROUP
+#define WNC_MAX_GROUP 1
+#endif
+
 #endif /* WNC_CONFIG_AVR_H */

@@ -23,6 +23,10 @@
 #pragma GCC diagnostic ignored "-Wpedantic"
 #pragma GCC diagnostic ignored "-Wcast-align"
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+/* WNC_GROUP's float array sits unaligned in the packed struct (never used here); older
+ * compilers (avr-gcc 5) do not know the warning, hence -Wpragmas first. */
+#pragma GCC diagnostic ignored "-Wpragmas"
+#pragma GCC diagnostic ignored "-Waddress-of-packed-member"
 #endif
 #include "wnc/mavlink.h"
 #include "checksum.h"
@@ -41,6 +45,10 @@ WNC_STATIC_ASSERT(WNC_MSG_ID_SLOT == MAVLINK_MSG_ID_WNC_SLOT, msg_id_slot);
 WNC_STATIC_ASSERT(WNC_MSG_ID_DONE == MAVLINK_MSG_ID_WNC_DONE, msg_id_done);
 WNC_STATIC_ASSERT(WNC_SLOT_PAYLOAD_LEN == MAVLINK_MSG_ID_WNC_SLOT_LEN, len_slot);
 WNC_STATIC_ASSERT(WNC_DONE_PAYLOAD_LEN == MAVLINK_MSG_ID_WNC_DONE_LEN, len_done);
+WNC_STATIC_ASSERT(WNC_MSG_ID_GROUP == MAVLINK_MSG_ID_WNC_GROUP, msg_id_group);
+WNC_STATIC_ASSERT(WNC_GROUP_HEAD_LEN == offsetof(mavlink_wnc_group_t, values), group_head);
+WNC_STATIC_ASSERT(WNC_GROUP_HEAD_LEN + 4u * 20u == MAVLINK_MSG_ID_WNC_GROUP_LEN, len_group);
+WNC_STATIC_ASSERT(WNC_GROUP_PAYLOAD_LEN <= MAVLINK_MSG_ID_WNC_GROUP_LEN, group_fits_dialect);
 /* The generated structs are not packed, but mavgen orders fields by size, so with natural
  * alignment the offsets equal the wire offsets; check that the last field ends the payload. */
 WNC_STATIC_ASSERT(offsetof(mavlink_wnc_slot_t, n_slots) + 1u == WNC_SLOT_PAYLOAD_LEN, struct_slot);
@@ -51,17 +59,39 @@ WNC_STATIC_ASSERT(WNC_MAVLINK_STX == MAVLINK_STX, stx);
 WNC_STATIC_ASSERT(sizeof(float) == 4, float_is_ieee754_single);
 WNC_STATIC_ASSERT(WNC_FRAME_MAX_LEN <= 255, frame_fits_uint8_index);
 
-/* Wire offsets taken from the generated structs (field order = wire order, no padding). */
-#define OFF_SLOT_CYCLE offsetof(mavlink_wnc_slot_t, cycle)
-#define OFF_SLOT_VALUE offsetof(mavlink_wnc_slot_t, value)
-#define OFF_SLOT_LINK offsetof(mavlink_wnc_slot_t, link_id)
-#define OFF_SLOT_SLOT offsetof(mavlink_wnc_slot_t, slot)
-#define OFF_SLOT_REPEAT offsetof(mavlink_wnc_slot_t, repeat)
-#define OFF_SLOT_NSLOTS offsetof(mavlink_wnc_slot_t, n_slots)
-#define OFF_DONE_CYCLE offsetof(mavlink_wnc_done_t, cycle)
-#define OFF_DONE_LINK offsetof(mavlink_wnc_done_t, link_id)
-#define OFF_DONE_REPEAT offsetof(mavlink_wnc_done_t, repeat)
-#define OFF_DONE_NSLOTS offsetof(mavlink_wnc_done_t, n_slots)
+/* Wire layout, checked against the generated structs (field order = wire order, no padding).
+ * The three messages share one shape, which keeps the framer small (flash is the atmega328p's
+ * scarce resource): `cycle` first; then link_id, slot, repeat, n_slots in this order from a base
+ * offset (WNC_DONE has no slot: link_id, repeat, n_slots); the values (WNC_SLOT: one, before the
+ * uint8 fields; WNC_GROUP: n_values of them, after n_values, the payload's last field). */
+#define OFF_CYCLE 0u
+#define SLOT_BASE 8u  /* WNC_SLOT: link_id, slot, repeat, n_slots */
+#define SLOT_VALUES 4u
+#define GROUP_BASE 4u /* WNC_GROUP: link_id, slot, repeat, n_slots, n_values */
+#define GROUP_NVALUES 8u
+#define GROUP_VALUES 9u
+#define DONE_BASE 4u  /* WNC_DONE: link_id, repeat, n_slots */
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_slot_t, cycle) == OFF_CYCLE, off_slot_cycle);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_slot_t, value) == SLOT_VALUES, off_slot_value);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_slot_t, link_id) == SLOT_BASE, off_slot_link);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_slot_t, slot) == SLOT_BASE + 1u, off_slot_slot);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_slot_t, repeat) == SLOT_BASE + 2u, off_slot_repeat);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_slot_t, n_slots) == SLOT_BASE + 3u, off_slot_nslots);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_group_t, cycle) == OFF_CYCLE, off_group_cycle);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_group_t, link_id) == GROUP_BASE, off_group_link);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_group_t, slot) == GROUP_BASE + 1u, off_group_slot);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_group_t, repeat) == GROUP_BASE + 2u, off_group_repeat);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_group_t, n_slots) == GROUP_BASE + 3u, off_group_nslots);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_group_t, n_values) == GROUP_NVALUES, off_group_nvalues);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_group_t, values) == GROUP_VALUES, off_group_values);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_done_t, cycle) == OFF_CYCLE, off_done_cycle);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_done_t, link_id) == DONE_BASE, off_done_link);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_done_t, repeat) == DONE_BASE + 1u, off_done_repeat);
+WNC_STATIC_ASSERT(offsetof(mavlink_wnc_done_t, n_slots) == DONE_BASE + 2u, off_done_nslots);
+/* Frame kind = message id - WNC_MSG_ID_SLOT. */
+WNC_STATIC_ASSERT(WNC_MSG_ID_SLOT + WNC_FRAME_SLOT == WNC_MSG_ID_SLOT, kind_slot);
+WNC_STATIC_ASSERT(WNC_MSG_ID_SLOT + WNC_FRAME_DONE == WNC_MSG_ID_DONE, kind_done);
+WNC_STATIC_ASSERT(WNC_MSG_ID_SLOT + WNC_FRAME_GROUP == WNC_MSG_ID_GROUP, kind_group);
 
 /* MAVLink 2 header layout (byte 0 is STX). */
 #define HDR_LEN 1u
@@ -105,23 +135,32 @@ static float get_f32(const uint8_t *p)
 }
 
 
-/* Message table of the dialect: payload length and CRC_EXTRA; 0 length for an unknown id. */
+/* Message table of the dialect by frame kind (message id - WNC_MSG_ID_SLOT): payload length
+ * (WNC_GROUP: the longest this build buffers) and CRC_EXTRA; 0 length for an unknown id.
+ * if/else, not switch: gcc turns a switch into a lookup table, which avr-gcc keeps in RAM. */
 static uint8_t msg_len(uint32_t msgid)
 {
-    switch (msgid) {
-    case WNC_MSG_ID_SLOT:
+    uint32_t kind = msgid - WNC_MSG_ID_SLOT;
+    if (kind == (uint32_t)WNC_FRAME_SLOT) {
         return (uint8_t)MAVLINK_MSG_ID_WNC_SLOT_LEN;
-    case WNC_MSG_ID_DONE:
-        return (uint8_t)MAVLINK_MSG_ID_WNC_DONE_LEN;
-    default:
-        return 0u;
     }
+    if (kind == (uint32_t)WNC_FRAME_DONE) {
+        return (uint8_t)MAVLINK_MSG_ID_WNC_DONE_LEN;
+    }
+#if WNC_MAX_GROUP > 1
+    return (kind == (uint32_t)WNC_FRAME_GROUP) ? (uint8_t)WNC_GROUP_PAYLOAD_LEN : 0u;
+#else
+    return 0u; /* no group support: WNC_GROUP is a foreign message here */
+#endif
 }
 
-static uint8_t msg_crc_extra(uint32_t msgid)
+static uint8_t msg_crc_extra(uint8_t kind)
 {
-    return (msgid == WNC_MSG_ID_SLOT) ? (uint8_t)MAVLINK_MSG_ID_WNC_SLOT_CRC
-                                      : (uint8_t)MAVLINK_MSG_ID_WNC_DONE_CRC;
+    if (kind == (uint8_t)WNC_FRAME_SLOT) {
+        return (uint8_t)MAVLINK_MSG_ID_WNC_SLOT_CRC;
+    }
+    return (kind == (uint8_t)WNC_FRAME_DONE) ? (uint8_t)MAVLINK_MSG_ID_WNC_DONE_CRC
+                                             : (uint8_t)MAVLINK_MSG_ID_WNC_GROUP_CRC;
 }
 
 /* X.25 CRC-16 (MAVLink's crc_accumulate(), poly 0x8408 reflected, init 0xFFFF) of one byte, or
@@ -166,32 +205,56 @@ static int encode(const wnc_frame_t *f, uint8_t incompat, uint8_t *buf, size_t c
 {
     uint8_t payload[WNC_MAX_PAYLOAD_LEN];
     uint8_t plen;
+    uint8_t i;
+    uint8_t kind;
+    uint8_t n_values;
+    uint8_t *p;
+    const float *v;
     uint32_t msgid;
     uint16_t crc;
     size_t total;
-    if ((f == NULL) || (buf == NULL) || (len == NULL)) {
+    if ((f == NULL) || (buf == NULL) || (len == NULL) || (f->kind > (uint8_t)WNC_FRAME_GROUP)) {
         return WNC_E_ARG;
     }
+    kind = f->kind;
     memset(payload, 0, sizeof payload);
-    if (f->kind == (uint8_t)WNC_FRAME_SLOT) {
-        msgid = WNC_MSG_ID_SLOT;
-        put_u32(&payload[OFF_SLOT_CYCLE], f->cycle);
-        put_f32(&payload[OFF_SLOT_VALUE], f->value);
-        payload[OFF_SLOT_LINK] = f->link_id;
-        payload[OFF_SLOT_SLOT] = f->slot;
-        payload[OFF_SLOT_REPEAT] = f->repeat;
-        payload[OFF_SLOT_NSLOTS] = f->n_slots;
-    } else if (f->kind == (uint8_t)WNC_FRAME_DONE) {
-        msgid = WNC_MSG_ID_DONE;
-        put_u32(&payload[OFF_DONE_CYCLE], f->cycle);
-        payload[OFF_DONE_LINK] = f->link_id;
-        payload[OFF_DONE_REPEAT] = f->repeat;
-        payload[OFF_DONE_NSLOTS] = f->n_slots;
+    put_u32(&payload[OFF_CYCLE], f->cycle);
+    if (kind == (uint8_t)WNC_FRAME_DONE) {
+        p = &payload[DONE_BASE];
+        plen = (uint8_t)MAVLINK_MSG_ID_WNC_DONE_LEN;
+        *p++ = f->link_id;
     } else {
-        return WNC_E_ARG;
+        if (kind == (uint8_t)WNC_FRAME_SLOT) {
+            p = &payload[SLOT_BASE];
+            n_values = 1u;
+            i = SLOT_VALUES;
+            plen = (uint8_t)MAVLINK_MSG_ID_WNC_SLOT_LEN;
+        } else {
+#if WNC_MAX_GROUP > 1
+            n_values = f->n_values;
+            if ((n_values < 1u) || (n_values > WNC_MAX_GROUP)) {
+                return WNC_E_ARG;
+            }
+            p = &payload[GROUP_BASE];
+            payload[GROUP_NVALUES] = n_values;
+            i = GROUP_VALUES;
+            /* The values past n_values are zero: the untrimmed payload ends with the last. */
+            plen = (uint8_t)(GROUP_VALUES + 4u * n_values);
+#else
+            return WNC_E_ARG; /* no group support */
+#endif
+        }
+        *p++ = f->link_id;
+        *p++ = f->slot;
+        for (v = f->value; n_values > 0u; --n_values) {
+            put_f32(&payload[i], *v++);
+            i = (uint8_t)(i + 4u);
+        }
     }
+    p[0] = f->repeat;
+    p[1] = f->n_slots;
     /* MAVLink 2 payload truncation: drop trailing zero bytes, keep at least one. */
-    plen = msg_len(msgid);
+    msgid = WNC_MSG_ID_SLOT + kind;
     while ((plen > 1u) && (payload[plen - 1u] == 0u)) {
         --plen;
     }
@@ -211,7 +274,7 @@ static int encode(const wnc_frame_t *f, uint8_t incompat, uint8_t *buf, size_t c
     buf[HDR_MSGID + 1u] = (uint8_t)((msgid >> 8) & 0xFFu);
     buf[HDR_MSGID + 2u] = (uint8_t)((msgid >> 16) & 0xFFu);
     memcpy(&buf[WNC_MAVLINK_HEADER_LEN], payload, plen);
-    crc = frame_crc(buf, plen, msg_crc_extra(msgid));
+    crc = frame_crc(buf, plen, msg_crc_extra(kind));
     buf[WNC_MAVLINK_HEADER_LEN + plen] = (uint8_t)(crc & 0xFFu);
     buf[WNC_MAVLINK_HEADER_LEN + plen + 1u] = (uint8_t)(crc >> 8);
     *len = total;
@@ -375,12 +438,19 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
 {
     uint8_t plen = d->buf[HDR_LEN];
     uint32_t msgid = msgid_of(d->buf);
+    /* A WNC id (on_header() checked it): the frame kind is the id's offset. */
+    const uint8_t kind = (uint8_t)(msgid - WNC_MSG_ID_SLOT);
     uint8_t p[WNC_MAX_PAYLOAD_LEN];
-    uint16_t crc = frame_crc(d->buf, plen, msg_crc_extra(msgid));
+    uint16_t crc = frame_crc(d->buf, plen, msg_crc_extra(kind));
     uint16_t rx_crc;
+    const uint8_t *q;
+    uint8_t link;
     uint8_t n_slots;
-    uint8_t slot;
+    uint8_t slot = 0u;
     uint8_t repeat;
+    uint8_t n_values = 0u;
+    uint8_t voff = GROUP_VALUES;
+    uint8_t i;
 #if WNC_WITH_SIGNING
     const int is_signed = (d->buf[HDR_INCOMPAT] & INCOMPAT_SIGNED) != 0u;
     uint64_t ts = 0u;
@@ -405,38 +475,56 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
     /* Zero-extend the (possibly truncated) payload, check the fields, then fill *out. */
     memset(p, 0, sizeof p);
     memcpy(p, &d->buf[WNC_MAVLINK_HEADER_LEN], plen);
-    if (msgid == WNC_MSG_ID_SLOT) {
-        n_slots = p[OFF_SLOT_NSLOTS];
-        slot = p[OFF_SLOT_SLOT];
-        repeat = p[OFF_SLOT_REPEAT];
-    } else {
-        n_slots = p[OFF_DONE_NSLOTS];
-        slot = 0u;
-        repeat = p[OFF_DONE_REPEAT];
+    q = &p[DONE_BASE];
+    if (kind == (uint8_t)WNC_FRAME_SLOT) {
+        q = &p[SLOT_BASE];
+        n_values = 1u;
+        voff = SLOT_VALUES;
     }
+#if WNC_MAX_GROUP > 1
+    else if (kind == (uint8_t)WNC_FRAME_GROUP) {
+        n_values = p[GROUP_NVALUES];
+    }
+#endif
+    link = *q++;
+    if (kind != (uint8_t)WNC_FRAME_DONE) {
+        slot = *q++;
+    }
+    repeat = q[0];
+    n_slots = q[1];
     if ((n_slots < 1u) || (n_slots > WNC_MAX_SIGNALS) || (slot >= n_slots) ||
-        (repeat >= WNC_MAX_REPEATS)) {
+        (repeat >= WNC_MAX_REPEATS)
+#if WNC_MAX_GROUP > 1
+        || ((kind == (uint8_t)WNC_FRAME_GROUP) && ((n_values < 1u) || (n_values > WNC_MAX_GROUP)))
+#endif
+    ) {
         wnci_count(&d->cnt.slot_out_of_range);
         return WNC_REJ_SLOT_RANGE;
     }
+#if WNC_MAX_GROUP > 1
+    /* A group frame carries nothing past its n_values values (the encoder trims those zeros). */
+    if ((kind == (uint8_t)WNC_FRAME_GROUP) && (plen > GROUP_VALUES + 4u * n_values)) {
+        wnci_count(&d->cnt.bad_length);
+        return WNC_REJ_BAD_LENGTH;
+    }
+#endif
 #if WNC_WITH_SIGNING
     if (is_signed) { /* accepted: only now the replay state moves */
         signature_commit(d, plen, stream, ts);
     }
 #endif
+    /* Whole struct (padding too: callers may compare frames with memcmp). */
+    memset(out, 0, sizeof *out);
     out->n_slots = n_slots;
     out->slot = slot;
     out->repeat = repeat;
-    if (msgid == WNC_MSG_ID_SLOT) {
-        out->kind = (uint8_t)WNC_FRAME_SLOT;
-        out->cycle = get_u32(&p[OFF_SLOT_CYCLE]);
-        out->value = get_f32(&p[OFF_SLOT_VALUE]);
-        out->link_id = p[OFF_SLOT_LINK];
-    } else {
-        out->kind = (uint8_t)WNC_FRAME_DONE;
-        out->cycle = get_u32(&p[OFF_DONE_CYCLE]);
-        out->value = 0.0f;
-        out->link_id = p[OFF_DONE_LINK];
+    out->n_values = n_values;
+    out->kind = kind;
+    out->cycle = get_u32(&p[OFF_CYCLE]);
+    out->link_id = link;
+    for (i = 0u; i < n_values; ++i) {
+        out->value[i] = get_f32(&p[voff]);
+        voff = (uint8_t)(voff + 4u);
     }
     out->seq = d->buf[HDR_SEQ];
     out->sysid = d->buf[HDR_SYSID];

@@ -18,8 +18,10 @@
  * - any byte sequence of any length is accepted without out-of-bounds access, undefined
  *   behaviour or unbounded work: wnc_dec_push() is constant time per byte;
  * - a frame is returned only if its CRC (with the dialect's CRC_EXTRA) matches, its id is a WNC
- *   id, its length is 1..the message length, and its fields are in range (slot < n_slots,
- *   1 <= n_slots <= WNC_MAX_SIGNALS, repeat < WNC_MAX_REPEATS); every other frame is rejected and
+ *   id, its length is 1..the message length (WNC_GROUP: at most WNC_GROUP_PAYLOAD_LEN and no
+ *   longer than its n_values need), and its fields are in range (slot < n_slots,
+ *   1 <= n_slots <= WNC_MAX_SIGNALS, repeat < WNC_MAX_REPEATS, WNC_GROUP:
+ *   1 <= n_values <= WNC_MAX_GROUP); every other frame is rejected and
  *   exactly one rejection counter is incremented; counters are never decremented (they saturate
  *   at UINT32_MAX);
  * - bytes outside frames are counted in `bytes_discarded`; after a rejection the decoder hunts for
@@ -43,12 +45,21 @@ extern "C" {
 #define WNC_MSG_ID_SLOT 44800u
 /** Message id of WNC_DONE (loop-completion copy); equals MAVLINK_MSG_ID_WNC_DONE. */
 #define WNC_MSG_ID_DONE 44801u
+/** Message id of WNC_GROUP (copy of a slot group); equals MAVLINK_MSG_ID_WNC_GROUP. */
+#define WNC_MSG_ID_GROUP 44802u
 /** Payload length of WNC_SLOT (untrimmed). */
 #define WNC_SLOT_PAYLOAD_LEN 12u
 /** Payload length of WNC_DONE (untrimmed). */
 #define WNC_DONE_PAYLOAD_LEN 7u
-/** Longest payload of the dialect. */
-#define WNC_MAX_PAYLOAD_LEN 12u
+/** Payload length of WNC_GROUP before its values array (cycle, link_id, slot, repeat, n_slots,
+ *  n_values). */
+#define WNC_GROUP_HEAD_LEN 9u
+/** Longest WNC_GROUP payload this build accepts: WNC_MAX_GROUP values (the dialect's message
+ *  holds 20; longer frames than this build's are rejected as WNC_REJ_BAD_LENGTH). */
+#define WNC_GROUP_PAYLOAD_LEN (WNC_GROUP_HEAD_LEN + 4u * WNC_MAX_GROUP)
+/** Longest payload of the dialect this build handles: a WNC_GROUP of WNC_MAX_GROUP values (at
+ *  least 13 B, longer than WNC_SLOT's 12 B; checked in wnc_codec.c). */
+#define WNC_MAX_PAYLOAD_LEN WNC_GROUP_PAYLOAD_LEN
 /** MAVLink 2 header length including STX. */
 #define WNC_MAVLINK_HEADER_LEN 10u
 /** MAVLink 2 signature length. */
@@ -65,18 +76,22 @@ extern "C" {
 /** Kind of a decoded frame. */
 typedef enum wnc_frame_kind {
     WNC_FRAME_SLOT = 0, /**< WNC_SLOT: a copy of value `slot` */
-    WNC_FRAME_DONE = 1  /**< WNC_DONE: a copy of the loop-completion frame */
+    WNC_FRAME_DONE = 1, /**< WNC_DONE: a copy of the loop-completion frame */
+    WNC_FRAME_GROUP = 2 /**< WNC_GROUP: a copy of the n_values values of slot group `slot` */
 } wnc_frame_kind_t;
 
-/** Content of one frame (both kinds; `slot` and `value` are 0 for WNC_DONE). */
+/** Content of one frame (all kinds; `slot`, `n_values` and `value` are 0 for WNC_DONE). */
 typedef struct wnc_frame {
     uint32_t cycle;  /**< transmitter cycle counter */
-    float value;     /**< value (WNC_SLOT only) */
+    float value[WNC_MAX_GROUP]; /**< values: value[0] for WNC_SLOT, value[0..n_values) for
+                                     WNC_GROUP; the decoder zeroes the other entries */
     uint8_t kind;    /**< wnc_frame_kind_t */
     uint8_t link_id; /**< link identifier */
-    uint8_t slot;    /**< slot index 0..n_slots-1 (WNC_SLOT only) */
+    uint8_t slot;    /**< slot (group) index 0..n_slots-1 (WNC_SLOT, WNC_GROUP) */
     uint8_t repeat;  /**< repeat index within the slot */
-    uint8_t n_slots; /**< number of value slots n_s */
+    uint8_t n_slots; /**< number of value slots n_g (n_s in the thesis layout) */
+    uint8_t n_values; /**< values carried: 1 for WNC_SLOT, 1..WNC_MAX_GROUP for WNC_GROUP (the
+                           encoder ignores it for WNC_SLOT), 0 for WNC_DONE */
     uint8_t seq;     /**< MAVLink sequence number (set by the encoder's caller / the decoder) */
     uint8_t sysid;   /**< MAVLink system id */
     uint8_t compid;  /**< MAVLink component id */
@@ -124,12 +139,15 @@ typedef struct wnc_signing {
 /**
  * Encode one frame into `buf` (MAVLink 2, payload trailing zeros trimmed as the spec requires).
  * @param f frame content; `kind`, `cycle`, `link_id`, `repeat`, `n_slots`, `seq`, `sysid`,
- *        `compid` and for WNC_SLOT `slot`, `value` are used. Fields are not range-checked beyond
- *        `kind` (the encoder is also used by tests to build invalid frames).
+ *        `compid`, for WNC_SLOT `slot`, `value[0]`, for WNC_GROUP `slot`, `n_values`,
+ *        `value[0..n_values)` are used. Fields are not range-checked beyond `kind` and, for
+ *        WNC_GROUP, n_values in 1..WNC_MAX_GROUP (the encoder is also used by tests to build
+ *        invalid frames).
  * @param buf output buffer, caller-owned, at least *len bytes written on success.
  * @param cap capacity of buf; WNC_FRAME_MAX_LEN always suffices.
  * @param[out] len number of bytes written.
- * @return WNC_OK; WNC_E_ARG on NULL pointer or unknown kind; WNC_E_NOSPACE if cap is too small
+ * @return WNC_OK; WNC_E_ARG on NULL pointer, unknown kind or n_values out of range;
+ *         WNC_E_NOSPACE if cap is too small
  *         (nothing written).
  * Cost: linear in the frame length (<= WNC_FRAME_MAX_LEN bytes of CRC). Re-entrant.
  */

@@ -35,7 +35,7 @@ extern "C" {
  * firmware/core/API_CHANGES.md says what changed. The binding exposes the integers
  * (ground.protocol.core.CORE_VERSION).
  */
-#define WNC_VERSION_MAJOR 1
+#define WNC_VERSION_MAJOR 2
 #define WNC_VERSION_MINOR 0
 #define WNC_VERSION_PATCH 0
 #define WNCI_STR_(x) #x
@@ -85,7 +85,45 @@ typedef struct wnc_link_cfg {
     uint8_t link_id;     /**< link identifier carried in every frame */
     uint8_t sysid;       /**< MAVLink system id used by the transmitter */
     uint8_t compid;      /**< MAVLink component id used by the transmitter */
+    uint8_t n_groups;    /**< slot groups n_g: 0 = one signal per slot (the thesis layout, n_g =
+                              n_s, frames WNC_SLOT); else 1..n_s groups, group g being the next
+                              group_len[g] signals (groups are consecutive runs of the signals) */
+    uint8_t group_len[WNC_MAX_SIGNALS]; /**< signals per group, 1..WNC_MAX_GROUP, summing to n_s
+                                             (used when n_groups > 0); a group of one travels
+                                             as WNC_SLOT, a larger one as WNC_GROUP */
 } wnc_link_cfg_t;
+
+/**
+ * Number of value slots per cycle: n_g (n_s in the thesis layout, n_groups == 0).
+ * @pre cfg not NULL. Cost: constant. Re-entrant.
+ */
+static inline uint8_t wnc_link_n_slots(const wnc_link_cfg_t *cfg)
+{
+#if WNC_MAX_GROUP > 1
+    return (cfg->n_groups == 0u) ? cfg->n_signals : cfg->n_groups;
+#else
+    return cfg->n_signals; /* no group support: n_groups is 0 (wnc_link_cfg_check) */
+#endif
+}
+
+/**
+ * First signal and number of signals of slot group `g`.
+ * @param cfg a configuration accepted by wnc_link_cfg_check().
+ * @param g group index, < wnc_link_n_slots(cfg) (not checked).
+ * @param[out] len signals in the group (1 in the thesis layout).
+ * @return index of the group's first signal.
+ * Cost: constant in the thesis layout, linear in g otherwise. Re-entrant.
+ */
+#if WNC_MAX_GROUP > 1
+uint8_t wnc_link_group(const wnc_link_cfg_t *cfg, uint8_t g, uint8_t *len);
+#else
+static inline uint8_t wnc_link_group(const wnc_link_cfg_t *cfg, uint8_t g, uint8_t *len)
+{
+    (void)cfg;
+    *len = 1u;
+    return g;
+}
+#endif
 
 /** Reconstruction schemes (thesis 3.2.9). Values are stable (used by the binding). */
 typedef enum wnc_recon_mode {
@@ -102,8 +140,11 @@ typedef enum wnc_recon_mode {
  * @param cfg configuration (may be NULL: returns WNC_E_ARG).
  * @return WNC_OK; WNC_E_ARG if cfg is NULL; WNC_E_CONFIG if n_signals not in
  *         1..WNC_MAX_SIGNALS, repeats not in 2..WNC_MAX_REPEATS, slot_ticks == 0 or not divisible
- *         by repeats; WNC_E_RANGE if 3*(n_s+1)*T_s does not fit in 2^31-1 ticks.
- * Cost: constant. Re-entrant (pure function).
+ *         by repeats, n_groups > n_signals, or (n_groups > 0) a group_len[0..n_groups) entry not
+ *         in 1..WNC_MAX_GROUP or their sum != n_signals, or n_groups > 0 in a build without
+ *         group support (WNC_MAX_GROUP == 1); WNC_E_RANGE if 3*(n_g+1)*T_s does not
+ *         fit in 2^31-1 ticks (n_g = wnc_link_n_slots()).
+ * Cost: linear in n_groups. Re-entrant (pure function).
  */
 int wnc_link_cfg_check(const wnc_link_cfg_t *cfg);
 

@@ -22,6 +22,25 @@
 #define WNC_MAX_SIGNALS 8
 #endif
 
+/**
+ * Maximum number of signals in one slot group (one WNC_GROUP frame), 1..20 and <= WNC_MAX_SIGNALS.
+ * 20 is the length of the frame's values array in wnc.xml: the largest group whose signed frame
+ * (114 B of MAVLink) fits one IEEE 802.15.4 PSDU of 127 B with 11 B of MAC overhead. The decoder
+ * buffers a frame of up to WNC_MAX_GROUP values (wnc_dec_t grows by 4 B per value), so a node
+ * keeps it at its largest group. 1 compiles the group code out (thesis layout only: one signal
+ * per slot, n_groups must be 0, WNC_GROUP frames are counted as unknown ids): the AVR port's
+ * default (firmware/avr/wnc_config_avr.h), because the group code costs about 600 B of the
+ * atmega328p's 6 KB core flash budget; a grouped node's firmware sets it to its largest group.
+ * Default: WNC_MAX_SIGNALS, capped at 20.
+ */
+#ifndef WNC_MAX_GROUP
+#if WNC_MAX_SIGNALS < 20
+#define WNC_MAX_GROUP WNC_MAX_SIGNALS
+#else
+#define WNC_MAX_GROUP 20
+#endif
+#endif
+
 /** Maximum number of repeats r_p per slot (transmissions every T_s/r_p). 2..255. */
 #ifndef WNC_MAX_REPEATS
 #define WNC_MAX_REPEATS 16
@@ -65,6 +84,9 @@
 
 #if (WNC_MAX_SIGNALS < 1) || (WNC_MAX_SIGNALS > 31)
 #error "WNC_MAX_SIGNALS must be in 1..31"
+#endif
+#if (WNC_MAX_GROUP < 1) || (WNC_MAX_GROUP > 20) || (WNC_MAX_GROUP > WNC_MAX_SIGNALS)
+#error "WNC_MAX_GROUP must be in 1..20 and <= WNC_MAX_SIGNALS"
 #endif
 #if (WNC_MAX_REPEATS < 2) || (WNC_MAX_REPEATS > 255)
 #error "WNC_MAX_REPEATS must be in 2..255"

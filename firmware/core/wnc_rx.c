@@ -9,8 +9,6 @@
 WNC_STATIC_ASSERT(WNC_MAX_SIGNALS <= 31, slot_mask_fits_uint32);
 WNC_STATIC_ASSERT(WNC_RX_LOCK_WINDOW <= 255, window_index_fits_uint8);
 
-
-
 /* Wrap-safe signed difference a - b of two tick counts (intervals < 2^31). */
 static int32_t diff(uint32_t a, uint32_t b)
 {
@@ -64,7 +62,7 @@ int wnc_rx_init(wnc_rx_t *rx, const wnc_link_cfg_t *cfg, uint32_t guard_ticks)
     if (rc != WNC_OK) {
         return rc;
     }
-    cycle_ticks = ((uint32_t)cfg->n_signals + 1u) * cfg->slot_ticks; /* < 2^31: checked */
+    cycle_ticks = ((uint32_t)wnc_link_n_slots(cfg) + 1u) * cfg->slot_ticks; /* < 2^31: checked */
     if (guard_ticks >= cycle_ticks) {
         return WNC_E_ARG;
     }
@@ -83,6 +81,9 @@ int wnc_rx_push_frame(wnc_rx_t *rx, uint32_t now, const wnc_frame_t *f)
     uint32_t e;
     int32_t d;
     wnc_rx_cycle_buf_t *b;
+    uint8_t n_slots;
+    uint8_t first = 0u;
+    uint8_t len = 0u;
     if ((rx == NULL) || (f == NULL)) {
         return WNC_E_ARG;
     }
@@ -90,14 +91,30 @@ int wnc_rx_push_frame(wnc_rx_t *rx, uint32_t now, const wnc_frame_t *f)
         wnci_count(&rx->cnt.wrong_link);
         return 0;
     }
-    if ((f->n_slots != rx->cfg.n_signals) || (f->repeat >= rx->cfg.repeats) ||
-        ((f->kind == (uint8_t)WNC_FRAME_SLOT) && (f->slot >= rx->cfg.n_signals)) ||
+    n_slots = wnc_link_n_slots(&rx->cfg);
+#if WNC_MAX_GROUP > 1
+    if ((f->kind != (uint8_t)WNC_FRAME_DONE) && (f->slot < n_slots)) {
+        first = wnc_link_group(&rx->cfg, f->slot, &len);
+    }
+    /* A value frame must carry exactly its group: WNC_SLOT for a group of one, WNC_GROUP with
+     * the group's length otherwise (len stays 0 for a slot out of range). */
+    if ((f->n_slots != n_slots) || (f->repeat >= rx->cfg.repeats) ||
+        (f->kind > (uint8_t)WNC_FRAME_GROUP) ||
+        ((f->kind == (uint8_t)WNC_FRAME_SLOT) && (len != 1u)) ||
+        ((f->kind == (uint8_t)WNC_FRAME_GROUP) && ((len < 2u) || (f->n_values != len)))) {
+#else
+    /* No group support: value frames are WNC_SLOT, slot i carries signal i. */
+    first = f->slot;
+    len = 1u;
+    if ((f->n_slots != n_slots) || (f->repeat >= rx->cfg.repeats) ||
+        ((f->kind == (uint8_t)WNC_FRAME_SLOT) && (f->slot >= n_slots)) ||
         (f->kind > (uint8_t)WNC_FRAME_DONE)) {
+#endif
         wnci_count(&rx->cnt.bad_slot);
         return WNC_REJ_SLOT_RANGE;
     }
     /* Nominal transmit instant in transmitter ticks: frame k of cycle f->cycle. */
-    k = ((f->kind == (uint8_t)WNC_FRAME_DONE) ? (uint32_t)rx->cfg.n_signals : (uint32_t)f->slot) *
+    k = ((f->kind == (uint8_t)WNC_FRAME_DONE) ? (uint32_t)n_slots : (uint32_t)f->slot) *
             rx->cfg.repeats +
         f->repeat;
     e = now - (f->cycle * rx->cycle_ticks + k * rx->sub_ticks);
@@ -142,7 +159,12 @@ int wnc_rx_push_frame(wnc_rx_t *rx, uint32_t now, const wnc_frame_t *f)
             return 0;
         }
         b->mask |= (uint32_t)1u << f->slot;
-        b->value[f->slot] = f->value;
+#if WNC_MAX_GROUP > 1
+        memcpy(&b->value[first], f->value, (size_t)len * sizeof(float));
+#else
+        (void)len;
+        b->value[first] = f->value[0];
+#endif
     }
     wnci_count(&rx->cnt.frames_ok);
     return 1;
@@ -195,7 +217,7 @@ int wnc_rx_tick(wnc_rx_t *rx, uint32_t now, wnc_rx_out_t *out)
         return 0;
     }
     n = rx->cfg.n_signals;
-    full = ((uint32_t)1u << n) - 1u; /* n <= 31 (wnc_config.h) */
+    full = ((uint32_t)1u << wnc_link_n_slots(&rx->cfg)) - 1u; /* n_g <= 31 (wnc_config.h) */
     b = &rx->buf[rx->cur & 1u];
     WNC_ASSERT(b->cycle == rx->cur);
     memset(out, 0, sizeof *out);

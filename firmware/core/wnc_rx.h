@@ -4,8 +4,9 @@
  *        releases the whole vector at a deterministic instant of a cycle clock locked to the
  *        transmitter.
  *
- * Timing model (C = (n_s + 1) * T_s, T_sub = T_s / r_p, all in ticks):
- * - every accepted frame (cycle c, slot i, repeat j; the completion slot is i = n_s) has a known
+ * Timing model (C = (n_g + 1) * T_s, T_sub = T_s / r_p, all in ticks; n_g the number of slot
+ * groups, n_g = n_s in the thesis layout of one signal per slot):
+ * - every accepted frame (cycle c, slot i, repeat j; the completion slot is i = n_g) has a known
  *   nominal transmit instant in transmitter time, N = c*C + (i*r_p + j)*T_sub (modulo 2^32,
  *   relative to the transmitter's cycle 0); its arrival instant `now` gives e = now - N
  *   = clock offset + network delay;
@@ -18,7 +19,7 @@
  *   completion slot on the locked cycle clock, plus the guard. In true time the
  *   sample-to-release delay is therefore
  *
- *       (n_s + 1)*T_s + guard_ticks + d_floor
+ *       (n_g + 1)*T_s + guard_ticks + d_floor
  *
  *   to one receiver tick plus the min-filter's lag behind clock drift, at most
  *   WNC_RX_LOCK_WINDOW * C * |relative drift| (0.1 tick for C = 70 ticks at 400 ppm);
@@ -30,14 +31,17 @@
  *   the scheduled instant R_c).
  *
  * Frames: a valid frame of another link id is ignored (`wrong_link`); a frame whose n_slots,
- * slot or repeat contradict the configuration is rejected (`bad_slot`); frames of the cycle being
+ * slot, repeat or number of values contradict the configuration (a group of one must come as
+ * WNC_SLOT, a larger group as WNC_GROUP with exactly its signals) is rejected (`bad_slot`); frames of the cycle being
  * collected and of the next one are stored (double buffer), copies of a slot already stored are
  * ignored (`duplicates`, the first copy wins), frames of already released cycles are ignored
  * (`late`), frames more than one cycle ahead are ignored (`ahead`). WNC_RX_RESYNC_FRAMES
  * consecutive frames more than two cycles behind or one cycle ahead mean the transmitter restarted
  * or the lock is wrong: the receiver re-locks on the latest frame (`resyncs`).
  *
- * Incomplete-cycle policy: if at R_c some value slot of cycle c has no copy, the receiver releases
+ * Groups: a group is complete when one copy of its frame arrived (its values arrive together);
+ * a cycle is complete when every group is. Incomplete-cycle policy, per group: if at R_c some
+ * group (value slot) of cycle c has no copy, the receiver releases
  * the last complete vector again (hold), with WNC_RX_FLAG_HELD set (or WNC_RX_FLAG_NO_VECTOR and
  * zeros if no complete vector was ever received), and counts it in `incomplete`. Values of two
  * cycles are never mixed. A cycle whose values are all present but whose completion frame is
@@ -54,7 +58,7 @@ extern "C" {
 #endif
 
 /** Release flags (wnc_rx_out_t.flags). */
-#define WNC_RX_FLAG_COMPLETE 0x01u  /**< all n_s values of this cycle arrived: values are cycle's */
+#define WNC_RX_FLAG_COMPLETE 0x01u  /**< all n_g groups of this cycle arrived: values are cycle's */
 #define WNC_RX_FLAG_HELD 0x02u      /**< incomplete: values are the last complete vector (held) */
 #define WNC_RX_FLAG_NO_VECTOR 0x04u /**< incomplete and no complete vector yet: values are 0 */
 #define WNC_RX_FLAG_NO_DONE 0x08u   /**< no copy of the completion frame arrived */
@@ -63,7 +67,8 @@ extern "C" {
 typedef struct wnc_rx_counters {
     uint32_t frames_ok;  /**< frames stored into a cycle buffer (first copy of a slot) */
     uint32_t wrong_link; /**< valid frames of another link id (ignored) */
-    uint32_t bad_slot;   /**< n_slots != n_s, slot >= n_s or repeat >= r_p (rejected) */
+    uint32_t bad_slot;   /**< n_slots != n_g, slot >= n_g, repeat >= r_p or a frame that does
+                              not carry exactly its group (rejected) */
     uint32_t duplicates; /**< further copies of a slot already stored */
     uint32_t late;       /**< frames of a cycle already released (old cycle) */
     uint32_t ahead;      /**< frames more than one cycle ahead of the cycle being collected */
@@ -77,10 +82,10 @@ typedef struct wnc_rx_counters {
 typedef struct wnc_rx_cycle_buf {
     uint32_t cycle;               /**< cycle number held in this buffer */
     uint32_t min_e;               /**< minimum of (arrival - nominal instant) over its frames */
-    uint32_t mask;                /**< bit i: value slot i present */
+    uint32_t mask;                /**< bit g: value slot (group) g present */
     uint8_t used;                 /**< 1 if the buffer holds cycle `cycle` */
     uint8_t done;                 /**< 1 if a completion copy arrived */
-    float value[WNC_MAX_SIGNALS]; /**< first copy of each slot */
+    float value[WNC_MAX_SIGNALS]; /**< first copy of each group, by signal */
 } wnc_rx_cycle_buf_t;
 
 /** Receiver state; caller-owned, initialise with wnc_rx_init(). Fields read-only. */
@@ -130,7 +135,8 @@ int wnc_rx_init(wnc_rx_t *rx, const wnc_link_cfg_t *cfg, uint32_t guard_ticks);
  * @return 1 if stored (first copy of its slot, or first completion copy); 0 if ignored
  *         (duplicate, late, ahead, wrong link; counted); WNC_REJ_SLOT_RANGE if it contradicts the
  *         configuration (counted in bad_slot); WNC_E_ARG on NULL.
- * Cost: constant (plus WNC_RX_LOCK_WINDOW on re-lock). Re-entrant for distinct rx.
+ * Cost: constant in the thesis layout (plus WNC_RX_LOCK_WINDOW on re-lock); with groups, linear
+ * in the slot index plus the group's length. Re-entrant for distinct rx.
  */
 int wnc_rx_push_frame(wnc_rx_t *rx, uint32_t now, const wnc_frame_t *f);
 

@@ -8,8 +8,6 @@
 /* The frame index k = slot * r_p + repeat of a cycle fits wnc_tx_t.k (uint16_t). */
 WNC_STATIC_ASSERT(((uint32_t)WNC_MAX_SIGNALS + 1u) * (uint32_t)WNC_MAX_REPEATS <= 0xFFFFu, k_fits);
 
-
-
 static void count_n(uint32_t *c, uint32_t n)
 {
     *c = (n > (UINT32_MAX - *c)) ? UINT32_MAX : (*c + n);
@@ -64,7 +62,8 @@ int wnc_tx_tick(wnc_tx_t *tx, uint32_t now, const float *sample, uint8_t *buf, s
     }
     if (behind >= tx->sub_ticks) {
         /* Skip the overdue frames older than the latest due one, in O(1) (rare path). */
-        const uint16_t per_cycle = (uint16_t)(((uint16_t)tx->cfg.n_signals + 1u) * tx->cfg.repeats);
+        const uint16_t per_cycle =
+            (uint16_t)(((uint16_t)wnc_link_n_slots(&tx->cfg) + 1u) * tx->cfg.repeats);
         uint32_t steps = behind / tx->sub_ticks;
         uint16_t k = (uint16_t)((uint16_t)tx->slot * tx->cfg.repeats + tx->rep);
         k = (uint16_t)(k + (uint16_t)(steps % per_cycle));
@@ -90,19 +89,28 @@ int wnc_tx_tick(wnc_tx_t *tx, uint32_t now, const float *sample, uint8_t *buf, s
     }
     f.cycle = tx->cycle;
     f.link_id = tx->cfg.link_id;
-    f.n_slots = tx->cfg.n_signals;
+    f.n_slots = wnc_link_n_slots(&tx->cfg);
     f.repeat = tx->rep;
     f.seq = tx->seq;
     f.sysid = tx->cfg.sysid;
     f.compid = tx->cfg.compid;
-    if (tx->slot < tx->cfg.n_signals) { /* steps 3-5: value slot */
-        f.kind = (uint8_t)WNC_FRAME_SLOT;
+    if (tx->slot < f.n_slots) { /* steps 3-5: value slot (one signal, or a group) */
         f.slot = tx->slot;
-        f.value = tx->held[tx->slot];
+#if WNC_MAX_GROUP > 1
+        {
+            uint8_t first = wnc_link_group(&tx->cfg, tx->slot, &f.n_values);
+            f.kind = (uint8_t)((f.n_values == 1u) ? WNC_FRAME_SLOT : WNC_FRAME_GROUP);
+            memcpy(f.value, &tx->held[first], (size_t)f.n_values * sizeof(float));
+        }
+#else
+        f.kind = (uint8_t)WNC_FRAME_SLOT;
+        f.n_values = 1u;
+        f.value[0] = tx->held[tx->slot];
+#endif
     } else { /* step 6: loop-completion slot */
         f.kind = (uint8_t)WNC_FRAME_DONE;
         f.slot = 0u;
-        f.value = 0.0f;
+        f.n_values = 0u;
     }
 #if WNC_WITH_SIGNING
     rc = (tx->signing != NULL) ? wnc_encode_signed(&f, tx->signing, buf, cap, len)
@@ -123,7 +131,7 @@ int wnc_tx_tick(wnc_tx_t *tx, uint32_t now, const float *sample, uint8_t *buf, s
     tx->k++;
     if (++tx->rep >= tx->cfg.repeats) {
         tx->rep = 0u;
-        if (++tx->slot > tx->cfg.n_signals) {
+        if (++tx->slot > wnc_link_n_slots(&tx->cfg)) {
             tx->slot = 0u;
             tx->k = 0u;
             tx->cycle++;

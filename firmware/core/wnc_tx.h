@@ -2,12 +2,14 @@
  * @file wnc_tx.h
  * @brief Transmitter of the synchronised transmission scheme (thesis 3.2.8, steps 1-8).
  *
- * Schedule (all in the transmitter's ticks, C = (n_s + 1) * T_s, T_sub = T_s / r_p):
+ * Schedule (all in the transmitter's ticks, C = (n_g + 1) * T_s, T_sub = T_s / r_p, n_g the
+ * number of slot groups, n_g = n_s in the thesis layout of one signal per slot):
  * - cycle c starts at t0_c = t0 + c * C (wrap-safe modulo 2^32); at its first tick call the n_s
  *   values are read from the caller's `sample` array and held for the whole cycle (steps 1, 7);
- * - in slot i = 0..n_s-1 (time t0_c + i*T_s .. t0_c + (i+1)*T_s) the value i is sent r_p times,
- *   copy j at t0_c + i*T_s + j*T_sub (steps 2-5);
- * - in slot n_s (the "(n_s+1)-th" slot) the loop-completion frame WNC_DONE is sent r_p times
+ * - in slot i = 0..n_g-1 (time t0_c + i*T_s .. t0_c + (i+1)*T_s) group i is sent r_p times,
+ *   copy j at t0_c + i*T_s + j*T_sub (steps 2-5): a group of one signal as WNC_SLOT (the thesis
+ *   frame), a larger group as one WNC_GROUP frame with all its values;
+ * - in slot n_g (the "(n_g+1)-th" slot) the loop-completion frame WNC_DONE is sent r_p times
  *   (step 6); the next cycle starts at t0_c + C (steps 7-8).
  * Frame k of the cycle (k = slot * r_p + repeat) is due at t0_c + k * T_sub; `slot` and `rep`
  * of wnc_tx_t name the frame due next.
@@ -46,7 +48,7 @@ typedef struct wnc_tx {
     uint32_t held_cycle;        /**< cycle number whose values are held */
     uint16_t k;                 /**< index of the frame due next in its cycle, slot * r_p + rep
                                      (0: the next frame starts a cycle and takes the sample) */
-    uint8_t slot;               /**< slot of the frame due next, 0..n_s (n_s = completion) */
+    uint8_t slot;               /**< slot of the frame due next, 0..n_g (n_g = completion) */
     uint8_t rep;                /**< repeat of the frame due next, 0..r_p-1 */
     uint8_t seq;                /**< MAVLink sequence number of the next frame */
     uint8_t have_held;          /**< 1 once a sample has been taken */
@@ -83,7 +85,9 @@ void wnc_tx_set_signing(wnc_tx_t *tx, wnc_signing_t *signing);
  * @param[out] len bytes written (0 when nothing is due).
  * @return 1 if a frame was written; 0 if no frame is due yet; WNC_E_ARG on NULL;
  *         WNC_E_NOSPACE if cap is too small (the frame stays due, nothing written).
- * Cost: constant (no loop over skipped frames). Re-entrant for distinct tx.
+ * Cost: constant in the thesis layout (no loop over skipped frames); linear in the slot index
+ * with groups (locating the group's first signal) plus the group's length. Re-entrant for
+ * distinct tx.
  */
 int wnc_tx_tick(wnc_tx_t *tx, uint32_t now, const float *sample, uint8_t *buf, size_t cap,
                 size_t *len);

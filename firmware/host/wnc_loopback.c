@@ -13,7 +13,7 @@
 int main(int argc, char **argv)
 {
     /* n_s = 3 commands, r_p = 2, T_s = 10 ticks (1 tick = 1 ms: T_s = 10 ms, tau = 0.12 s). */
-    const wnc_link_cfg_t cfg = {10u, 3u, 2u, 1u, 1u, 1u};
+    const wnc_link_cfg_t cfg = {10u, 3u, 2u, 1u, 1u, 1u, 0u, {0u}};
     const uint32_t delay = (argc > 1) ? (uint32_t)strtoul(argv[1], NULL, 10) : 3u;
     wnc_tx_t tx;
     wnc_rx_t rx;

@@ -36,14 +36,19 @@ def delay(
     n_signals: Annotated[int, typer.Option("--n-signals", help="Signals n_s per cycle.")],
     ts: Annotated[float, typer.Option("--ts", help="Slot length T_s, in s.")],
     rp: Annotated[int, typer.Option("--rp", help="Copies per slot r_p (>= 2).")] = 2,
+    n_groups: Annotated[
+        int | None,
+        typer.Option("--n-groups", help="Slot groups n_g, 1..n_s (default n_s: one per slot)."),
+    ] = None,
     mode: Annotated[
         _ModeName, typer.Option("--mode", help="Reconstruction at the receiver.")
     ] = _ModeName.dqi,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Cycle length (n_s+1)·T_s and per-direction delay τ (3·(n_s+1)·T_s with DQI), from the C core.
+    """Cycle length (n_g+1)·T_s and per-direction delay τ (3·(n_g+1)·T_s with DQI), from the C core.
 
-    Ticks are sub-slots T_s/r_p (one transmission each).
+    n_g is the number of slot groups (one frame each per slot; n_g = n_s: one signal per slot,
+    the thesis layout). Ticks are sub-slots T_s/r_p (one transmission each).
     """
     core = _core()
     mode_enum = {
@@ -55,8 +60,11 @@ def delay(
     if not 0 < n_signals < 256 or not 0 < rp < 256:
         typer.echo("error: --n-signals and --rp must be in 1..255", err=True)
         raise typer.Exit(code=2)
+    if n_groups is not None and not 1 <= n_groups <= n_signals:
+        typer.echo(f"error: --n-groups must be in 1..{n_signals} (--n-signals)", err=True)
+        raise typer.Exit(code=2)
     try:
-        result = core.delay(n_signals, ts, rp, mode_enum)
+        result = core.delay(n_signals, ts, rp, mode_enum, n_groups)
     except core.WncError as exc:
         typer.echo(f"error: the core rejects n_s={n_signals}, T_s={ts}, r_p={rp}: {exc}", err=True)
         raise typer.Exit(code=2) from exc
@@ -64,7 +72,8 @@ def delay(
         typer.echo(json.dumps(dataclasses.asdict(result)))
         return
     typer.echo(
-        f"n_s={result.n_signals}, T_s={result.ts_s} s, r_p={result.rp}, mode={result.mode}: "
+        f"n_s={result.n_signals}, n_g={result.n_groups}, T_s={result.ts_s} s, r_p={result.rp}, "
+        f"mode={result.mode}: "
         f"cycle = {result.cycle_s:.6g} s ({result.cycle_ticks} ticks of {result.tick_s:.6g} s), "
         f"tau = {result.tau_s:.6g} s ({result.tau_ticks} ticks)"
     )
@@ -126,8 +135,12 @@ def vectors(
     bad = []
     for i, v in enumerate(doc["frames"]):
         f = v["fields"]
-        kind = core.FrameKind.SLOT if v["name"] == "WNC_SLOT" else core.FrameKind.DONE
-        frame = core.Frame(kind=kind, seq=v["seq"], sysid=v["sysid"], compid=v["compid"], **f)
+        try:
+            frame = core.Frame.from_fields(v["name"], f, v["seq"], v["sysid"], v["compid"])
+        except (KeyError, TypeError) as exc:
+            typer.echo(f"error: {file}: frame {i} is not a WNC_SLOT/WNC_GROUP/WNC_DONE message "
+                       f"({exc})", err=True)  # fmt: skip
+            raise typer.Exit(code=2) from exc
         c_hex = core.encode_frame(frame).hex()
         py_hex = mavlink_dialect.encode(v["name"], f, v["seq"], v["sysid"], v["compid"]).hex()
         decoded = core.decode_frames(bytes.fromhex(v["hex"]))

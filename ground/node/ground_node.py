@@ -88,8 +88,10 @@ def link_configs(cfg: NodeConfig) -> tuple[LinkConfig, LinkConfig]:
         "sysid": cfg.sysid,
         "compid": cfg.compid,
     }
-    up = LinkConfig(n_signals=len(cfg.measured), link_id=cfg.uplink_id, **common)
-    down = LinkConfig(n_signals=len(cfg.commands), link_id=cfg.downlink_id, **common)
+    up = LinkConfig(n_signals=len(cfg.measured), link_id=cfg.uplink_id,
+                    groups=cfg.uplink_link_groups, **common)  # fmt: skip
+    down = LinkConfig(n_signals=len(cfg.commands), link_id=cfg.downlink_id,
+                      groups=cfg.downlink_link_groups, **common)  # fmt: skip
     return up, down
 
 

@@ -32,6 +32,7 @@ __all__ = [
     "CORE_VERSION",
     "CORE_VERSION_STRING",
     "MAX_FRAME_LEN",
+    "MAX_GROUP",
     "MAX_SIGNALS",
     "Decoder",
     "DelayResult",
@@ -60,6 +61,8 @@ CORE_VERSION: tuple[int, int, int] = (
 CORE_VERSION_STRING: str = ffi.string(lib.wncb_version_string).decode("ascii")
 #: ``WNC_MAX_SIGNALS`` of the compiled core.
 MAX_SIGNALS: int = int(lib.WNC_MAX_SIGNALS)
+#: ``WNC_MAX_GROUP`` of the compiled core: most signals in one slot group (one WNC_GROUP frame).
+MAX_GROUP: int = int(lib.WNC_MAX_GROUP)
 #: ``WNC_FRAME_MAX_LEN``: longest frame the encoder writes.
 MAX_FRAME_LEN: int = int(lib.WNC_FRAME_MAX_LEN)
 #: ``WNC_RX_FLAG_COMPLETE``: the released vector holds all n_s values of its cycle.
@@ -115,6 +118,7 @@ class FrameKind(IntEnum):
 
     SLOT = lib.WNC_FRAME_SLOT
     DONE = lib.WNC_FRAME_DONE
+    GROUP = lib.WNC_FRAME_GROUP
 
 
 def _counters(struct: Any) -> dict[str, int]:
@@ -135,6 +139,9 @@ class LinkConfig:
         Copies r_p per slot (one every T_s / r_p), >= 2.
     link_id, sysid, compid : int
         Link id and MAVLink system/component ids of the transmitter.
+    groups : tuple of int
+        Signals per slot group, consecutive runs summing to ``n_signals`` (each group one frame
+        per slot); empty: one signal per slot, the thesis layout (``n_groups = 0`` in C).
     """
 
     slot_ticks: int
@@ -143,6 +150,7 @@ class LinkConfig:
     link_id: int = 0
     sysid: int = 1
     compid: int = 1
+    groups: tuple[int, ...] = ()
 
     def cdata(self) -> Any:
         """Return a new ``wnc_link_cfg_t *`` with these values (checked by the core).
@@ -168,13 +176,24 @@ class LinkConfig:
                 "compid": self.compid,
             },
         )
+        if self.groups:
+            if len(self.groups) > MAX_SIGNALS:
+                raise WncError("wnc_link_cfg_check", int(lib.WNC_E_CONFIG))
+            cfg.n_groups = len(self.groups)
+            for g, n in enumerate(self.groups):
+                cfg.group_len[g] = n
         _check("wnc_link_cfg_check", lib.wnc_link_cfg_check(cfg))
         return cfg
 
     @property
+    def n_slots(self) -> int:
+        """Value slots n_g per cycle (n_s in the thesis layout)."""
+        return len(self.groups) or self.n_signals
+
+    @property
     def cycle_ticks(self) -> int:
-        """Cycle length (n_s + 1) T_s in ticks."""
-        return (self.n_signals + 1) * self.slot_ticks
+        """Cycle length (n_g + 1) T_s in ticks."""
+        return (self.n_slots + 1) * self.slot_ticks
 
 
 @dataclass(frozen=True)
@@ -184,19 +203,22 @@ class Frame:
     Parameters
     ----------
     kind : FrameKind
-        ``SLOT`` (one value) or ``DONE`` (end of the cycle's value slots).
+        ``SLOT`` (one value), ``GROUP`` (the values of a slot group) or ``DONE`` (end of the
+        cycle's value slots).
     cycle : int
         Transmitter cycle counter (uint32).
     link_id : int
         Link identifier (uint8).
     n_slots : int
-        Number of value slots n_s of the link.
+        Number of value slots n_g of the link (n_s in the thesis layout).
     repeat : int
         Repeat index within the slot (0 … r_p − 1).
     slot : int
-        Slot index 0 … n_slots − 1 (``SLOT`` only).
+        Slot (group) index 0 … n_slots − 1 (``SLOT``, ``GROUP``).
     value : float
         The value, sent as float32 (``SLOT`` only).
+    values : tuple of float
+        The values of a ``GROUP`` frame, float32 on the wire (``GROUP`` only).
     seq : int
         MAVLink sequence number (uint8).
     sysid, compid : int
@@ -218,14 +240,17 @@ class Frame:
     seq: int = 0
     sysid: int = 1
     compid: int = 1
+    values: tuple[float, ...] = ()
 
     def _cdata(self) -> Any:
+        values = list(self.values) if self.kind == FrameKind.GROUP else [self.value]
         return ffi.new(
             "wnc_frame_t *",
             {
                 "kind": int(self.kind),
                 "cycle": self.cycle,
-                "value": self.value,
+                "value": values[:MAX_GROUP],
+                "n_values": len(values) if self.kind == FrameKind.GROUP else 1,
                 "link_id": self.link_id,
                 "slot": self.slot,
                 "repeat": self.repeat,
@@ -237,18 +262,54 @@ class Frame:
         )
 
     @classmethod
+    def from_fields(
+        cls, name: str, fields: dict[str, Any], seq: int = 0, sysid: int = 1, compid: int = 1
+    ) -> Frame:
+        """The frame of a dialect message given by its ``wnc.xml`` name and fields.
+
+        Parameters
+        ----------
+        name : str
+            ``"WNC_SLOT"``, ``"WNC_GROUP"`` or ``"WNC_DONE"``.
+        fields : dict
+            The message's fields (``WNC_GROUP``: ``values`` may hold trailing zeros past
+            ``n_values``).
+        seq, sysid, compid : int
+            MAVLink sequence number, system and component ids.
+
+        Returns
+        -------
+        Frame
+
+        Raises
+        ------
+        KeyError
+            For another message name.
+        """
+        kind = {"WNC_SLOT": FrameKind.SLOT, "WNC_GROUP": FrameKind.GROUP,
+                "WNC_DONE": FrameKind.DONE}[name]  # fmt: skip
+        f = dict(fields)
+        if kind == FrameKind.GROUP:
+            f["values"] = tuple(float(v) for v in f["values"][: f.pop("n_values")])
+        return cls(kind=kind, seq=seq, sysid=sysid, compid=compid, **f)
+
+    @classmethod
     def _from_cdata(cls, f: Any) -> Frame:
+        kind = FrameKind(f.kind)
+        group = kind == FrameKind.GROUP
+        values = tuple(float(f.value[i]) for i in range(int(f.n_values))) if group else ()
         return cls(
-            kind=FrameKind(f.kind),
+            kind=kind,
             cycle=int(f.cycle),
             link_id=int(f.link_id),
             n_slots=int(f.n_slots),
             repeat=int(f.repeat),
             slot=int(f.slot),
-            value=float(f.value),
+            value=float(f.value[0]) if kind == FrameKind.SLOT else 0.0,
             seq=int(f.seq),
             sysid=int(f.sysid),
             compid=int(f.compid),
+            values=values,
         )
 
 
@@ -684,23 +745,26 @@ class DelayResult:
         Slot length T_s, in s.
     rp : int
         Copies per slot r_p.
+    n_groups : int
+        Slot groups n_g (value slots per cycle; n_s in the thesis layout).
     mode : str
         Name of the reconstruction :class:`Mode` (``"DQI"``, ``"ZOH"``, ...).
     tick_s : float
         Tick ``T_s / r_p``, in s.
     cycle_ticks : int
-        Cycle length ``(n_s + 1) r_p`` in ticks.
+        Cycle length ``(n_g + 1) r_p`` in ticks.
     tau_ticks : int
         Per-direction delay in ticks.
     cycle_s : float
-        Cycle length ``(n_s + 1) T_s``, in s.
+        Cycle length ``(n_g + 1) T_s``, in s.
     tau_s : float
-        Per-direction delay, in s (``3 (n_s + 1) T_s`` for DQI).
+        Per-direction delay, in s (``3 (n_g + 1) T_s`` for DQI).
     """
 
     n_signals: int
     ts_s: float
     rp: int
+    n_groups: int
     mode: str
     tick_s: float
     cycle_ticks: int
@@ -709,8 +773,14 @@ class DelayResult:
     tau_s: float
 
 
-def delay(n_signals: int, ts_s: float, rp: int = 2, mode: Mode = Mode.DQI) -> DelayResult:
-    """Per-direction delay ``tau = 3 (n_s + 1) T_s`` (DQI) computed by the C core.
+def delay(
+    n_signals: int,
+    ts_s: float,
+    rp: int = 2,
+    mode: Mode = Mode.DQI,
+    n_groups: int | None = None,
+) -> DelayResult:
+    """Per-direction delay ``tau = 3 (n_g + 1) T_s`` (DQI) computed by the C core.
 
     Seconds come from ``wnc_delay_tau_s`` (the cycle length is its value for ZOH, whose extra
     delay is 0); ticks from ``wnc_delay_cycle_ticks`` / ``wnc_delay_tau_ticks`` with the tick
@@ -726,6 +796,8 @@ def delay(n_signals: int, ts_s: float, rp: int = 2, mode: Mode = Mode.DQI) -> De
         Copies per slot r_p (>= 2).
     mode : Mode
         Reconstruction scheme at the receiver (DQI adds 2 cycles, LIN_DELAYED 1).
+    n_groups : int, optional
+        Slot groups n_g, 1 … n_s (default n_s: one signal per slot, the thesis layout).
 
     Returns
     -------
@@ -735,28 +807,35 @@ def delay(n_signals: int, ts_s: float, rp: int = 2, mode: Mode = Mode.DQI) -> De
     Raises
     ------
     WncError
-        For arguments the core rejects.
+        For arguments the core rejects (``WNC_E_CONFIG`` also for n_g outside 1 … n_s).
 
     Examples
     --------
     >>> r = delay(6, 0.01, 2)
     >>> round(r.cycle_s, 12), round(r.tau_s, 12), r.tau_ticks
     (0.07, 0.21, 42)
+    >>> r = delay(6, 0.035, 2, n_groups=1)
+    >>> round(r.cycle_s, 12), round(r.tau_s, 12), r.tau_ticks
+    (0.07, 0.21, 12)
     """
+    n_g = n_signals if n_groups is None else n_groups
     LinkConfig(slot_ticks=rp, n_signals=n_signals, repeats=rp).cdata()
+    if not 1 <= n_g <= n_signals:
+        raise WncError("wnc_link_cfg_check", int(lib.WNC_E_CONFIG))
     out_s = ffi.new("double *")
-    _check("wnc_delay_tau_s", lib.wnc_delay_tau_s(n_signals, ts_s, int(Mode.ZOH), out_s))
+    _check("wnc_delay_tau_s", lib.wnc_delay_tau_s(n_g, ts_s, int(Mode.ZOH), out_s))
     cycle_s = float(out_s[0])
-    _check("wnc_delay_tau_s", lib.wnc_delay_tau_s(n_signals, ts_s, int(mode), out_s))
+    _check("wnc_delay_tau_s", lib.wnc_delay_tau_s(n_g, ts_s, int(mode), out_s))
     tau_s = float(out_s[0])
     out_t = ffi.new("uint32_t *")
-    _check("wnc_delay_cycle_ticks", lib.wnc_delay_cycle_ticks(n_signals, rp, out_t))
+    _check("wnc_delay_cycle_ticks", lib.wnc_delay_cycle_ticks(n_g, rp, out_t))
     cycle_ticks = int(out_t[0])
-    _check("wnc_delay_tau_ticks", lib.wnc_delay_tau_ticks(n_signals, rp, int(mode), out_t))
+    _check("wnc_delay_tau_ticks", lib.wnc_delay_tau_ticks(n_g, rp, int(mode), out_t))
     return DelayResult(
         n_signals=n_signals,
         ts_s=ts_s,
         rp=rp,
+        n_groups=n_g,
         mode=mode.name,
         tick_s=ts_s / rp,
         cycle_ticks=cycle_ticks,

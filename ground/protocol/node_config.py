@@ -4,23 +4,26 @@
 configuration header (:func:`render_header`), the bench-link DBC (:func:`bench_database`) and the
 ground station's link parameters are all derived, so that the two ends cannot disagree.
 
-Run ``python -m ground.protocol.node_config header|dbc CONFIG.toml OUT`` to generate the files
-(the firmware build does this; see mk/firmware.mk).
+Run ``python -m ground.protocol.node_config header|dbc|core-flags CONFIG.toml OUT`` to generate
+the files (the firmware build does this; see mk/firmware.mk).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import struct
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 __all__ = [
     "BENCH_ACTUATOR_BASE_ID",
     "BENCH_SENSOR_BASE_ID",
     "BENCH_STATUS_ID",
     "CONFIG_DIR",
+    "MAX_GROUP_SIGNALS",
     "Command",
     "Measured",
     "NodeConfig",
@@ -35,6 +38,11 @@ CONFIG_DIR = Path(__file__).resolve().parents[2] / "firmware" / "config"
 BENCH_SENSOR_BASE_ID = 0x100
 BENCH_ACTUATOR_BASE_ID = 0x200
 BENCH_STATUS_ID = 0x300
+
+#: Largest slot group: the length of WNC_GROUP's values array in ``wnc.xml``, the most float32
+#: values whose signed MAVLink 2 frame (10 + 9 + 4·20 + 2 + 13 = 114 B) fits one IEEE 802.15.4
+#: PSDU of 127 B with the 11 B MAC overhead of ``emulator/radio/data/truetime_default.toml``.
+MAX_GROUP_SIGNALS = 20
 
 
 @dataclass(frozen=True)
@@ -116,6 +124,9 @@ class NodeConfig:
         Measured signals, in the plant's ``measured_names`` order.
     commands : tuple of Command
         Commands, in the plant's input order.
+    measured_groups, command_groups : tuple of tuple of str
+        Slot groups of each direction (signal names; consecutive runs of the signal order); each
+        group travels in one frame per slot. Empty: one signal per slot, the thesis layout.
     """
 
     plant: str
@@ -132,6 +143,8 @@ class NodeConfig:
     compid: int
     measured: tuple[Measured, ...]
     commands: tuple[Command, ...]
+    measured_groups: tuple[tuple[str, ...], ...] = ()
+    command_groups: tuple[tuple[str, ...], ...] = ()
 
     @property
     def sub_s(self) -> float:
@@ -143,13 +156,67 @@ class NodeConfig:
         """T_s in firmware ticks."""
         return round(self.slot_s * self.tick_hz)
 
+    @property
+    def uplink_group_lens(self) -> tuple[int, ...]:
+        """Signals per slot group of the measured-signal link (all 1 in the thesis layout)."""
+        return tuple(len(g) for g in self.measured_groups) or (1,) * len(self.measured)
+
+    @property
+    def downlink_group_lens(self) -> tuple[int, ...]:
+        """Signals per slot group of the command link (all 1 in the thesis layout)."""
+        return tuple(len(g) for g in self.command_groups) or (1,) * len(self.commands)
+
+    @property
+    def uplink_link_groups(self) -> tuple[int, ...]:
+        """``LinkConfig.groups`` of the measured-signal link (``()``: the thesis layout)."""
+        return tuple(len(g) for g in self.measured_groups)
+
+    @property
+    def downlink_link_groups(self) -> tuple[int, ...]:
+        """``LinkConfig.groups`` of the command link (``()``: the thesis layout)."""
+        return tuple(len(g) for g in self.command_groups)
+
     def uplink_cycle_s(self) -> float:
-        """Cycle length (n_meas + 1) T_s of the measured-signal link."""
-        return (len(self.measured) + 1) * self.slot_s
+        """Cycle length (n_g + 1) T_s of the measured-signal link (n_g = n_meas ungrouped)."""
+        return (len(self.uplink_group_lens) + 1) * self.slot_s
 
     def downlink_cycle_s(self) -> float:
-        """Cycle length (n_cmd + 1) T_s of the command link."""
-        return (len(self.commands) + 1) * self.slot_s
+        """Cycle length (n_g + 1) T_s of the command link (n_g = n_cmd ungrouped)."""
+        return (len(self.downlink_group_lens) + 1) * self.slot_s
+
+    def uplink_tau_s(self) -> float:
+        """Per-direction delay 3 (n_g + 1) T_s of the measured signals (DQI, thesis §3.2.9)."""
+        return 3.0 * self.uplink_cycle_s()
+
+    def downlink_tau_s(self) -> float:
+        """Per-direction delay 3 (n_g + 1) T_s of the commands (DQI, thesis §3.2.9)."""
+        return 3.0 * self.downlink_cycle_s()
+
+
+def _groups(path: Path, raw: Any, kind: str, names: list[str]) -> tuple[tuple[str, ...], ...]:
+    """Check the ``[groups]`` entry of one direction; () when absent (one signal per slot)."""
+    if raw is None:
+        return ()
+    where = f"{path}: groups.{kind}"
+    if not isinstance(raw, list) or not raw or not all(
+        isinstance(g, list) and g and all(isinstance(n, str) for n in g) for g in raw
+    ):
+        raise ValueError(f"{where} must be a non-empty list of non-empty lists of signal names")
+    flat = [n for g in raw for n in g]
+    unknown = [n for n in flat if n not in names]
+    if unknown:
+        raise ValueError(f"{where} names {unknown[0]!r}, not a {kind} signal of this node")
+    if flat != names:
+        raise ValueError(
+            f"{where} must list every {kind} signal once, in the signal order, as consecutive runs"
+        )
+    big = [g for g in raw if len(g) > MAX_GROUP_SIGNALS]
+    if big:
+        raise ValueError(
+            f"{where}: a group of {len(big[0])} signals does not fit one frame"
+            f" (at most {MAX_GROUP_SIGNALS})"
+        )
+    return tuple(tuple(g) for g in raw)
 
 
 def load_node_config(path_or_plant: str | Path) -> NodeConfig:
@@ -204,6 +271,18 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f"{path}: incomplete node description ({exc})") from None
+    groups = raw.get("groups", {})
+    if not isinstance(groups, dict) or set(groups) - {"measured", "command"}:
+        raise ValueError(f"{path}: [groups] takes only the keys measured and command")
+    cfg = dataclasses.replace(
+        cfg,
+        measured_groups=_groups(
+            path, groups.get("measured"), "measured", [m.name for m in cfg.measured]
+        ),
+        command_groups=_groups(
+            path, groups.get("command"), "command", [c.name for c in cfg.commands]
+        ),
+    )
     ticks = cfg.slot_s * cfg.tick_hz
     if cfg.repeats < 2:
         raise ValueError(f"{path}: repeats (r_p) must be >= 2")
@@ -227,6 +306,18 @@ def _c_float(x: float) -> str:
     # Nine significant digits round-trip any float32; keep a '.' so that C reads a float literal.
     text = f"{struct.unpack('<f', struct.pack('<f', x))[0]:.9g}"
     return (text if any(ch in text for ch in ".e") else text + ".0") + "f"
+
+
+def _group_macros(
+    link: str, groups: tuple[tuple[str, ...], ...], lens: tuple[int, ...]
+) -> list[str]:
+    # n_groups 0 is the core's thesis layout (WNC_SLOT frames): kept when no groups are given.
+    lens_c = ", ".join(f"{n}u" for n in lens) if groups else "0u"
+    return [
+        f"#define WNC_APP_{link}_SLOTS {len(lens)}u /* value slots n_g per cycle */",
+        f"#define WNC_APP_{link}_N_GROUPS {len(groups)}u",
+        f"#define WNC_APP_{link}_GROUP_LEN {{ {lens_c} }}",
+    ]
 
 
 def render_header(cfg: NodeConfig, source: str) -> str:
@@ -259,6 +350,8 @@ def render_header(cfg: NodeConfig, source: str) -> str:
         f"#define WNC_APP_DOWNLINK_ID {cfg.downlink_id}u",
         f"#define WNC_APP_GUARD_TICKS {round(cfg.guard_s * cfg.tick_hz)}ul",
         f"#define WNC_APP_SAFE_AFTER_CYCLES {cfg.safe_after_cycles}u",
+        *_group_macros("UPLINK", cfg.measured_groups, cfg.uplink_group_lens),
+        *_group_macros("DOWNLINK", cfg.command_groups, cfg.downlink_group_lens),
         f"#define WNC_APP_RADIO_BAUD {cfg.radio_baud}ul",
         f"#define WNC_APP_BENCH_BAUD {cfg.bench_baud}ul",
         f"#define WNC_APP_SYSID {cfg.sysid}u",
@@ -344,7 +437,7 @@ def bench_database(cfg: NodeConfig):  # -> cantools.database.can.Database
 
 
 def main(argv: list[str] | None = None) -> None:
-    """``python -m ground.protocol.node_config header|dbc CONFIG.toml OUT``.
+    """``python -m ground.protocol.node_config header|dbc|core-flags CONFIG.toml OUT``.
 
     Parameters
     ----------
@@ -352,7 +445,7 @@ def main(argv: list[str] | None = None) -> None:
         Arguments without the program name (``sys.argv[1:]`` when ``None``).
     """
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("kind", choices=["header", "dbc"])
+    ap.add_argument("kind", choices=["header", "dbc", "core-flags"])
     ap.add_argument("config", type=Path)
     ap.add_argument("out", type=Path)
     args = ap.parse_args(argv)
@@ -360,6 +453,10 @@ def main(argv: list[str] | None = None) -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.kind == "header":
         args.out.write_text(render_header(cfg, str(args.config)))
+    elif args.kind == "core-flags":
+        # The AVR port compiles slot groups out unless asked (firmware/avr/wnc_config_avr.h).
+        largest = max((*cfg.uplink_group_lens, *cfg.downlink_group_lens), default=1)
+        args.out.write_text(f"-DWNC_MAX_GROUP={largest}\n")
     else:
         args.out.write_text(bench_database(cfg).as_dbc_string())
 

@@ -15,7 +15,11 @@ from pathlib import Path
 
 __all__ = ["main", "render"]
 
-_KIND = {"WNC_SLOT": 0, "WNC_DONE": 1}
+_KIND = {"WNC_SLOT": 0, "WNC_DONE": 1, "WNC_GROUP": 2}
+# Values per vector in the C table (the group vectors carry at most 6, below every build's
+# WNC_MAX_GROUP default of 8) and bytes per frame (the longest: 10 + 9 + 4 * 6 + 2 = 45).
+_VALUES = 6
+_BYTES = 48
 # Rejection code and counter expected for each reject vector, from its "counter" key (the
 # wnc_dec_counters_t field that must be the only one incremented).
 _REJECT = {
@@ -62,8 +66,9 @@ def render(vectors: dict) -> str:
         "#define WV_PROGMEM",
         "#endif",
         "typedef struct { uint8_t kind, seq, sysid, compid, link_id, slot, repeat, n_slots;",
-        "  uint32_t cycle; uint32_t value_bits; uint8_t len; uint8_t bytes[40]; } wv_frame_t;",
-        "typedef struct { int expect; uint8_t counter; uint8_t len; uint8_t bytes[40]; }"
+        f"  uint8_t n_values; uint32_t cycle; uint32_t value_bits[{_VALUES}]; uint8_t len;",
+        f"  uint8_t bytes[{_BYTES}]; }} wv_frame_t;",
+        f"typedef struct {{ int expect; uint8_t counter; uint8_t len; uint8_t bytes[{_BYTES}]; }}"
         " wv_reject_t;",
         "/* counter: 0 bad_crc, 1 bad_length, 2 unknown_id, 3 slot_out_of_range, 4 bad_incompat */",
         "static const wv_frame_t wv_frames[] WV_PROGMEM = {",
@@ -71,10 +76,17 @@ def render(vectors: dict) -> str:
     for fr in vectors["frames"]:
         f = fr["fields"]
         n = len(bytes.fromhex(fr["hex"]))
+        if fr["name"] == "WNC_GROUP":
+            n_values, values = f["n_values"], f["values"][: f["n_values"]]
+        else:
+            n_values, values = int(fr["name"] == "WNC_SLOT"), [f.get("value", 0.0)]
+        if n_values > _VALUES or n > _BYTES:
+            raise ValueError(f"vector too long for the C table: {fr}")
+        bits = ", ".join(f"0x{_f32_bits(v):08x}ul" for v in values)
         lines.append(
             f"  {{{_KIND[fr['name']]}u, {fr['seq']}u, {fr['sysid']}u, {fr['compid']}u, "
             f"{f['link_id']}u, {f.get('slot', 0)}u, {f['repeat']}u, {f['n_slots']}u, "
-            f"{f['cycle']}ul, 0x{_f32_bits(f.get('value', 0.0)):08x}ul, {n}u, "
+            f"{n_values}u, {f['cycle']}ul, {{{bits}}}, {n}u, "
             f"{_bytes(fr['hex'])}}},"
         )
     lines.append("};")

@@ -50,7 +50,7 @@ static void random_frame(wnc_frame_t *f)
     memset(f, 0, sizeof *f);
     f->kind = (uint8_t)(wt_rand() % 2u);
     f->cycle = wt_rand();
-    memcpy(&f->value, &bits, sizeof bits);
+    memcpy(&f->value[0], &bits, sizeof bits);
     f->n_slots = (uint8_t)(1u + wt_rand() % WNC_MAX_SIGNALS);
     f->slot = (uint8_t)((f->kind == WNC_FRAME_SLOT) ? (wt_rand() % f->n_slots) : 0u);
     f->repeat = (uint8_t)(wt_rand() % (uint32_t)WNC_MAX_REPEATS);
@@ -58,6 +58,20 @@ static void random_frame(wnc_frame_t *f)
     f->seq = (uint8_t)wt_rand();
     f->sysid = (uint8_t)wt_rand();
     f->compid = (uint8_t)wt_rand();
+}
+
+/* A random WNC_GROUP frame: 1..WNC_MAX_GROUP values of any bit pattern. */
+static void random_group_frame(wnc_frame_t *f)
+{
+    unsigned i;
+    random_frame(f);
+    f->kind = (uint8_t)WNC_FRAME_GROUP;
+    f->slot = (uint8_t)(wt_rand() % f->n_slots);
+    f->n_values = (uint8_t)(1u + wt_rand() % WNC_MAX_GROUP);
+    for (i = 0; i < f->n_values; ++i) {
+        uint32_t bits = wt_rand();
+        memcpy(&f->value[i], &bits, sizeof bits);
+    }
 }
 
 /* Reference encoding of f on channel 0 (optionally signed). */
@@ -68,8 +82,13 @@ static uint16_t ref_encode(const wnc_frame_t *f, mavlink_signing_t *signing, uin
     st->current_tx_seq = f->seq;
     st->signing = signing;
     if (f->kind == WNC_FRAME_SLOT) {
-        mavlink_msg_wnc_slot_pack_chan(f->sysid, f->compid, MAVLINK_COMM_0, &msg, f->cycle, f->value,
+        mavlink_msg_wnc_slot_pack_chan(f->sysid, f->compid, MAVLINK_COMM_0, &msg, f->cycle, f->value[0],
                                        f->link_id, f->slot, f->repeat, f->n_slots);
+    } else if (f->kind == WNC_FRAME_GROUP) {
+        float v[20] = {0.0f};
+        memcpy(v, f->value, (size_t)f->n_values * sizeof(float));
+        mavlink_msg_wnc_group_pack_chan(f->sysid, f->compid, MAVLINK_COMM_0, &msg, f->cycle,
+                                        f->link_id, f->slot, f->repeat, f->n_slots, f->n_values, v);
     } else {
         mavlink_msg_wnc_done_pack_chan(f->sysid, f->compid, MAVLINK_COMM_0, &msg, f->cycle,
                                        f->link_id, f->repeat, f->n_slots);
@@ -137,11 +156,16 @@ int main(void)
     ref_rx = ref_tx;
     ref_rx.flags = 0u;
     memset(&streams, 0, sizeof streams);
-    for (trial = 0; trial < 2000u; ++trial) {
+    /* 2000 frames of the thesis layout (WNC_SLOT, WNC_DONE), then 2000 slot-group frames. */
+    for (trial = 0; trial < 4000u; ++trial) {
         wnc_frame_t f;
         wnc_frame_t g;
         mavlink_message_t m;
-        random_frame(&f);
+        if (trial < 2000u) {
+            random_frame(&f);
+        } else {
+            random_group_frame(&f);
+        }
         /* Unsigned. */
         ref_len = ref_encode(&f, NULL, a);
         CHECK(wnc_encode(&f, b, sizeof b, &len) == WNC_OK);
@@ -158,6 +182,9 @@ int main(void)
         CHECK(ref_parse(b, len, &ref_rx, &streams, &m) == 1 && same_fields(&f, &m));
         CHECK(core_parse(a, ref_len, &core_rx, &g) == 1);
         CHECK(g.cycle == f.cycle && g.kind == f.kind && g.slot == f.slot && g.seq == f.seq);
+        CHECK(f.kind != WNC_FRAME_GROUP ||
+              (g.n_values == f.n_values &&
+               memcmp(g.value, f.value, (size_t)f.n_values * sizeof(float)) == 0));
         /* A flipped signature byte is rejected by both. */
         a[ref_len - 1u] ^= 0x01u;
         CHECK(core_parse(a, ref_len, &core_rx, &g) == 0);

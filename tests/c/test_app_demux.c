@@ -88,7 +88,7 @@ static size_t command_frame(uint8_t *buf, uint32_t cycle, uint8_t slot, float v)
     memset(&f, 0, sizeof f);
     f.kind = (slot < WNC_APP_N_COMMANDS) ? (uint8_t)WNC_FRAME_SLOT : (uint8_t)WNC_FRAME_DONE;
     f.cycle = cycle;
-    f.value = v;
+    f.value[0] = v;
     f.link_id = WNC_APP_DOWNLINK_ID;
     f.slot = (slot < WNC_APP_N_COMMANDS) ? slot : 0u;
     f.n_slots = WNC_APP_N_COMMANDS;
@@ -348,7 +348,8 @@ static void demux_equivalence_and_oracle(void)
     static wnc_app_t many;
     static wnc_rx_t rx;
     static const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
-                                        WNC_APP_DOWNLINK_ID, WNC_APP_SYSID, WNC_APP_COMPID};
+                                        WNC_APP_DOWNLINK_ID, WNC_APP_SYSID, WNC_APP_COMPID,
+    WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
     uint32_t trials = 10u * WT_SCALE;
     uint32_t trial;
     uint32_t differ = 0u;

@@ -17,8 +17,8 @@
 #include "wnc_tx.h"
 
 #define SUB_TICKS (WNC_APP_SLOT_TICKS / WNC_APP_REPEATS)
-#define CYCLE_TICKS ((uint32_t)(WNC_APP_N_COMMANDS + 1u) * WNC_APP_SLOT_TICKS)
-#define TICKS_PER_CYCLE ((WNC_APP_N_COMMANDS + 1u) * WNC_APP_REPEATS)
+#define CYCLE_TICKS ((uint32_t)(WNC_APP_DOWNLINK_SLOTS + 1u) * WNC_APP_SLOT_TICKS)
+#define TICKS_PER_CYCLE ((WNC_APP_DOWNLINK_SLOTS + 1u) * WNC_APP_REPEATS)
 #define BAD_CYCLE 12u  /* the ground cycle that carries the non-finite value */
 #define N_CYCLES 30u
 
@@ -37,7 +37,8 @@ static void run_with(float bad, uint8_t which)
     static wnc_app_t app;
     static wnc_tx_t g;
     static const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
-                                        WNC_APP_DOWNLINK_ID, 255u, 190u};
+                                        WNC_APP_DOWNLINK_ID, 255u, 190u,
+    WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
     const uint32_t t0 = 0xFFFF0000u; /* the run crosses the 32-bit wrap */
     uint8_t frame[WNC_FRAME_MAX_LEN];
     uint8_t up[WNC_FRAME_MAX_LEN];

@@ -5,6 +5,9 @@
 #include "wnc_test.h"
 #include "wnc_vectors.h"
 
+/* Length of a WNC_SLOT frame with nothing trimmed (unsigned). */
+#define SLOT_FRAME_LEN (WNC_MAVLINK_HEADER_LEN + WNC_SLOT_PAYLOAD_LEN + 2u)
+
 static wnc_frame_t frame_of(const wv_frame_t *v)
 {
     wnc_frame_t f;
@@ -18,7 +21,8 @@ static wnc_frame_t frame_of(const wv_frame_t *v)
     f.repeat = v->repeat;
     f.n_slots = v->n_slots;
     f.cycle = v->cycle;
-    memcpy(&f.value, &v->value_bits, sizeof f.value);
+    f.n_values = v->n_values;
+    memcpy(f.value, v->value_bits, (size_t)(v->n_values > 0u ? v->n_values : 1u) * sizeof(float));
     return f;
 }
 
@@ -68,8 +72,10 @@ static void test_vectors(void)
         CHECK(g.kind == v.kind && g.cycle == v.cycle && g.link_id == v.link_id);
         CHECK(g.slot == v.slot && g.repeat == v.repeat && g.n_slots == v.n_slots);
         CHECK(g.seq == v.seq && g.sysid == v.sysid && g.compid == v.compid);
-        memcpy(&bits, &g.value, sizeof bits);
-        CHECK(bits == v.value_bits);
+        CHECK(g.n_values == v.n_values);
+        memcpy(&bits, &g.value[0], sizeof bits);
+        CHECK(bits == v.value_bits[0]);
+        CHECK(memcmp(g.value, v.value_bits, (size_t)v.n_values * sizeof(float)) == 0);
     }
     CHECK(d.cnt.frames_ok == WV_N_FRAMES);
     for (i = 0u; i < WV_N_REJECTS; ++i) {
@@ -106,17 +112,17 @@ static void test_rejections(void)
     memset(&f, 0, sizeof f);
     f.kind = WNC_FRAME_SLOT;
     f.cycle = 7u;
-    f.value = 1.25f;
+    f.value[0] = 1.25f;
     f.link_id = 3u;
     f.slot = 2u;
     f.repeat = 1u;
     f.n_slots = 6u;
     /* Buffer too small: nothing written. */
     buf[0] = 0xAAu;
-    CHECK(wnc_encode(&f, buf, WNC_FRAME_MAX_UNSIGNED_LEN - 1u, &len) == WNC_E_NOSPACE);
+    CHECK(wnc_encode(&f, buf, SLOT_FRAME_LEN - 1u, &len) == WNC_E_NOSPACE);
     CHECK(buf[0] == 0xAAu);
     CHECK(wnc_encode(&f, buf, sizeof buf, &len) == WNC_OK);
-    CHECK(len == WNC_FRAME_MAX_UNSIGNED_LEN);
+    CHECK(len == SLOT_FRAME_LEN);
     /* Slot out of range (slot >= n_slots): valid CRC, rejected and counted. */
     f.slot = 6u;
     CHECK(wnc_encode(&f, buf, sizeof buf, &len) == WNC_OK);
@@ -217,9 +223,9 @@ static void test_signing(void)
     memset(&f, 0, sizeof f);
     f.kind = WNC_FRAME_SLOT;
     f.n_slots = 2u;
-    f.value = 2.5f;
+    f.value[0] = 2.5f;
     CHECK(wnc_encode_signed(&f, &stx, buf, sizeof buf, &len) == WNC_OK);
-    CHECK(len == WNC_FRAME_MAX_LEN && stx.timestamp == 1001u);
+    CHECK(len == SLOT_FRAME_LEN + WNC_MAVLINK_SIGNATURE_LEN && stx.timestamp == 1001u);
     memcpy(old, buf, len);
     wnc_dec_init(&d);
     wnc_dec_set_signing(&d, &srx);
@@ -309,10 +315,57 @@ static void test_signing_streams(void)
 }
 #endif
 
+/* WNC_GROUP: round trip of the longest group of this build, trailing-zero truncation of a short
+ * group, the encoder's n_values range. */
+static void test_group_frames(void)
+{
+    wnc_frame_t f;
+    wnc_frame_t g;
+    wnc_dec_t d;
+    uint8_t buf[WNC_FRAME_MAX_LEN];
+    size_t len = 0u;
+    int frames;
+    uint8_t i;
+    memset(&f, 0, sizeof f);
+    f.kind = WNC_FRAME_GROUP;
+    f.cycle = 0x01020304ul;
+    f.link_id = 2u;
+    f.slot = 1u;
+    f.repeat = 1u;
+    f.n_slots = 2u;
+    f.n_values = WNC_MAX_GROUP;
+    for (i = 0u; i < WNC_MAX_GROUP; ++i) {
+        f.value[i] = 0.5f + (float)i;
+    }
+    CHECK(wnc_encode(&f, buf, sizeof buf, &len) == WNC_OK);
+    CHECK(len == WNC_MAVLINK_HEADER_LEN + WNC_GROUP_PAYLOAD_LEN + 2u);
+    CHECK(len <= WNC_FRAME_MAX_LEN);
+    wnc_dec_init(&d);
+    CHECK(feed(&d, buf, len, &g, &frames) == 1 && frames == 1);
+    CHECK(g.kind == WNC_FRAME_GROUP && g.n_values == WNC_MAX_GROUP && g.slot == 1u);
+    CHECK(g.cycle == f.cycle && g.n_slots == 2u && g.repeat == 1u && g.link_id == 2u);
+    CHECK(memcmp(g.value, f.value, sizeof f.value) == 0);
+    /* Two values, the last 0.0: the payload is trimmed to the head and the first value. */
+    f.n_values = 2u;
+    f.value[1] = 0.0f;
+    CHECK(wnc_encode(&f, buf, sizeof buf, &len) == WNC_OK);
+    CHECK(buf[1] == WNC_GROUP_HEAD_LEN + 4u);
+    CHECK(feed(&d, buf, len, &g, &frames) == 1);
+    CHECK(g.n_values == 2u && g.value[0] == 0.5f && g.value[1] == 0.0f);
+    /* Encoder: n_values 0 or beyond WNC_MAX_GROUP is an argument error. */
+    f.n_values = 0u;
+    CHECK(wnc_encode(&f, buf, sizeof buf, &len) == WNC_E_ARG);
+    f.n_values = (uint8_t)(WNC_MAX_GROUP + 1);
+    CHECK(wnc_encode(&f, buf, sizeof buf, &len) == WNC_E_ARG);
+    /* A payload running past n_values (a foreign encoder's frame) is rejected as bad length:
+     * checked with pymavlink-made frames in tests/protocol/test_groups.py. */
+}
+
 void test_codec(void)
 {
     test_vectors();
     test_rejections();
+    test_group_frames();
 #if WNC_WITH_SIGNING
     test_signing();
     test_signing_streams();

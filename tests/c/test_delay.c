@@ -42,7 +42,7 @@ void test_delay(void)
     CHECK(wnc_delay_tau_ticks(8u, 0x7FFFFFFFul / 9u, WNC_RECON_DQI, &ticks) == WNC_E_RANGE);
     CHECK(wnc_delay_cycle_ticks(3u, 0u, &ticks) == WNC_E_ARG);
     {
-        wnc_link_cfg_t cfg = {10u, 6u, 2u, 1u, 1u, 1u};
+        wnc_link_cfg_t cfg = {10u, 6u, 2u, 1u, 1u, 1u, 0u, {0u}};
         CHECK(wnc_link_cfg_check(&cfg) == WNC_OK);
         cfg.slot_ticks = 11u; /* not divisible by r_p */
         CHECK(wnc_link_cfg_check(&cfg) == WNC_E_CONFIG);
@@ -53,5 +53,39 @@ void test_delay(void)
         cfg.slot_ticks = 0x40000000ul;
         CHECK(wnc_link_cfg_check(&cfg) == WNC_E_RANGE);
         CHECK(wnc_link_cfg_check(NULL) == WNC_E_ARG);
+    }
+    /* Slot groups: tau = 3 (n_g + 1) T_s. 6 signals in one group at T_s = 35 ms: the cycle of
+     * 2 slots is 0.07 s and tau 0.21 s, the thesis layout's delay at T_s = 10 ms. */
+    CHECK(wnc_delay_tau_s(1u, 0.035, WNC_RECON_DQI, &tau) == WNC_OK);
+    CHECK_NEAR(tau, 0.21, 1e-6);
+    CHECK(wnc_delay_tau_s(1u, 0.035, WNC_RECON_ZOH, &tau) == WNC_OK);
+    CHECK_NEAR(tau, 0.07, 1e-6);
+    {
+        wnc_link_cfg_t cfg = {10u, 6u, 2u, 1u, 1u, 1u, 3u, {2u, 3u, 1u}};
+        CHECK(wnc_link_cfg_check(&cfg) == WNC_OK);
+        CHECK(wnc_link_n_slots(&cfg) == 3u);
+        {
+            uint8_t len = 0u;
+            CHECK(wnc_link_group(&cfg, 0u, &len) == 0u && len == 2u);
+            CHECK(wnc_link_group(&cfg, 1u, &len) == 2u && len == 3u);
+            CHECK(wnc_link_group(&cfg, 2u, &len) == 5u && len == 1u);
+        }
+        cfg.group_len[2] = 2u; /* sum 7 != n_s */
+        CHECK(wnc_link_cfg_check(&cfg) == WNC_E_CONFIG);
+        cfg.group_len[2] = 0u; /* empty group */
+        CHECK(wnc_link_cfg_check(&cfg) == WNC_E_CONFIG);
+        cfg.n_groups = 7u; /* more groups than signals */
+        CHECK(wnc_link_cfg_check(&cfg) == WNC_E_CONFIG);
+        cfg.n_groups = 1u;
+        cfg.group_len[0] = 6u;
+        CHECK(wnc_link_cfg_check(&cfg) == ((WNC_MAX_GROUP >= 6) ? WNC_OK : WNC_E_CONFIG));
+        /* The range check uses n_g: 3 (1 + 1) T_s < 2^31 allows a longer slot than n_s = 6. */
+        cfg.slot_ticks = 0x7FFFFFFFul / 6u - ((0x7FFFFFFFul / 6u) % 2u);
+        CHECK(wnc_link_cfg_check(&cfg) == ((WNC_MAX_GROUP >= 6) ? WNC_OK : WNC_E_CONFIG));
+        cfg.group_len[0] = 1u;
+        cfg.n_groups = 6u;
+        cfg.group_len[1] = cfg.group_len[2] = cfg.group_len[3] = 1u;
+        cfg.group_len[4] = cfg.group_len[5] = 1u;
+        CHECK(wnc_link_cfg_check(&cfg) == WNC_E_RANGE);
     }
 }

@@ -17,7 +17,7 @@ static void random_frame(wnc_frame_t *f)
     memset(f, 0, sizeof *f);
     f->kind = (uint8_t)wt_below(2u);
     f->cycle = wt_rand();
-    memcpy(&f->value, &bits, sizeof bits);
+    memcpy(&f->value[0], &bits, sizeof bits);
     f->n_slots = (uint8_t)(1u + wt_below(WNC_MAX_SIGNALS));
     f->slot = (f->kind == WNC_FRAME_SLOT) ? (uint8_t)wt_below(f->n_slots) : 0u;
     f->repeat = (uint8_t)wt_below(WNC_MAX_REPEATS);
@@ -224,7 +224,7 @@ static void fuzz_chunked_equals_bytewise(void)
 static void fuzz_receiver(void)
 {
     static wnc_rx_t rx;
-    const wnc_link_cfg_t cfg = {10u, 6u, 2u, 5u, 1u, 1u};
+    const wnc_link_cfg_t cfg = {10u, 6u, 2u, 5u, 1u, 1u, 0u, {0u}};
     wnc_frame_t f;
     wnc_rx_out_t out;
     uint8_t buf[WNC_FRAME_MAX_LEN];

@@ -15,9 +15,12 @@
 #define NONE 0xFFFFFFFFul
 #define QUEUE 8u
 #define HIST 16u
+/* Longest frame in flight: a signed WNC_SLOT (simulate) or a 3-value WNC_GROUP (check_groups);
+ * not WNC_FRAME_MAX_LEN, which grows with WNC_MAX_GROUP (RAM: the atmega328p has 2 KB). */
+#define FLIGHT_LEN (WNC_MAVLINK_HEADER_LEN + WNC_SLOT_PAYLOAD_LEN + 2u + WNC_MAVLINK_SIGNATURE_LEN)
 
 /* Link of the benchmark / brief: n_s = 6, r_p = 2, T_s = 10 ticks (10 ms at 1 ms ticks). */
-static const wnc_link_cfg_t link_cfg = {10u, 6u, 2u, 5u, 1u, 1u};
+static const wnc_link_cfg_t link_cfg = {10u, 6u, 2u, 5u, 1u, 1u, 0u, {0u}};
 
 typedef struct {
     int32_t ppm_tx;          /* transmitter clock rate error, parts per million */
@@ -56,7 +59,7 @@ typedef struct {
 typedef struct {
     uint32_t arrive;
     uint8_t len;
-    uint8_t bytes[WNC_FRAME_MAX_LEN];
+    uint8_t bytes[FLIGHT_LEN];
 } flight_t;
 
 static float value_of(uint32_t cycle, uint32_t i)
@@ -75,10 +78,12 @@ static void clock_step(uint32_t *ticks, uint32_t *acc, int32_t ppm)
     }
 }
 
+/* One transmitter and receiver for simulate() and check_groups() (the atmega328p has 2 KB). */
+static wnc_tx_t tx;
+static wnc_rx_t rx;
+
 static void simulate(const sim_cfg_t *c, sim_res_t *res)
 {
-    static wnc_tx_t tx;
-    static wnc_rx_t rx;
     static flight_t q[QUEUE];
     static uint32_t sample_step[HIST];
     static uint32_t sample_cycle[HIST];
@@ -145,6 +150,7 @@ static void simulate(const sim_cfg_t *c, sim_res_t *res)
             if (!drop && (nq + 1u < QUEUE)) {
                 slot_kept = 1u;
                 q[nq].arrive = s + c->floor_steps + wt_below(c->jitter_steps);
+                CHECK(len <= FLIGHT_LEN);
                 q[nq].len = (uint8_t)len;
                 memcpy(q[nq].bytes, buf, len);
                 nq++;
@@ -279,7 +285,6 @@ static void check_policies(void)
 {
     sim_cfg_t c = base_cfg();
     static sim_res_t r; /* static: the atmega328p has 2 KB of RAM */
-    static wnc_rx_t rx;
     wnc_frame_t f;
     wnc_rx_out_t out;
     uint32_t t;
@@ -343,7 +348,7 @@ static void check_policies(void)
     CHECK(wnc_rx_next_release(&rx, &t) == 1 && t == 11u * 70u + 300u);
     CHECK(wnc_rx_push_frame(&rx, 1001u, &f) == 0 && rx.cnt.duplicates == 1u);
     f.cycle = 11u; /* next cycle, stored in the second buffer */
-    f.value = 7.0f;
+    f.value[0] = 7.0f;
     CHECK(wnc_rx_push_frame(&rx, 1075u, &f) == 1);
     CHECK(wnc_rx_tick(&rx, t - 1u, &out) == 0);
     CHECK(wnc_rx_tick(&rx, t, &out) == 1);
@@ -357,6 +362,96 @@ static void check_policies(void)
     CHECK(wnc_rx_init(&rx, &link_cfg, 70u) == WNC_E_ARG); /* guard >= C */
 }
 
+/* Slot groups {2, 3, 1} of n_s = 6 (r_p = 2, T_s = 10 ticks: a cycle of 4 slots, 40 ticks).
+ * Frames travel with a delay of 3 ticks; in every slot one random copy is dropped or not; in
+ * cycle KILL every copy of group 1 is dropped. The receiver releases every cycle at
+ * (c + 1) 40 + 3 exactly, complete vectors with the cycle's values, and the held vector of the
+ * cycle before at KILL (never values of two cycles). Bad frames: a WNC_SLOT for a group of
+ * three, a WNC_GROUP with the wrong count, a WNC_GROUP for the group of one. */
+static void check_groups(void)
+{
+    static const wnc_link_cfg_t cfg = {10u, 6u, 2u, 5u, 1u, 1u, 3u, {2u, 3u, 1u}};
+    enum { CYCLES = 12u, KILL = 7u, DELAY = 3u };
+    static uint8_t q[DELAY + 1u][FLIGHT_LEN];
+    static size_t qlen[DELAY + 1u];
+    float sample[6];
+    uint8_t buf[WNC_FRAME_MAX_LEN];
+    size_t len = 0u;
+    wnc_rx_out_t out;
+    wnc_frame_t f;
+    uint32_t t;
+    uint32_t i;
+    uint32_t released = 0u;
+    uint32_t wrong = 0u;
+    uint8_t drop_rep = 0u;
+    CHECK(wnc_tx_init(&tx, &cfg, 0u, 0u) == WNC_OK);
+    CHECK(wnc_rx_init(&rx, &cfg, 0u) == WNC_OK);
+    memset(qlen, 0, sizeof qlen);
+    for (t = 0u; t < CYCLES * 40u; ++t) {
+        uint32_t cyc = t / 40u;
+        uint32_t slot = (t % 40u) / 10u;
+        for (i = 0u; i < 6u; ++i) {
+            sample[i] = value_of(tx.cycle, i);
+        }
+        /* Deliver what was sent DELAY ticks ago. */
+        if (qlen[t % (DELAY + 1u)] > 0u) {
+            (void)wnc_rx_push_bytes(&rx, t, q[t % (DELAY + 1u)], qlen[t % (DELAY + 1u)]);
+            qlen[t % (DELAY + 1u)] = 0u;
+        }
+        if (wnc_tx_tick(&tx, t, sample, buf, sizeof buf, &len) == 1) {
+            uint32_t rep = (t % 10u) / 5u;
+            if (rep == 0u) {
+                drop_rep = (uint8_t)wt_below(3u); /* 0, 1: drop that copy; 2: keep both */
+            }
+            CHECK(len <= FLIGHT_LEN);
+            if ((rep != drop_rep) && !((cyc == KILL) && (slot == 1u)) && (len <= FLIGHT_LEN)) {
+                memcpy(q[(t + DELAY) % (DELAY + 1u)], buf, len);
+                qlen[(t + DELAY) % (DELAY + 1u)] = len;
+            }
+        }
+        if (wnc_rx_tick(&rx, t, &out) == 1) {
+            released++;
+            CHECK(out.t_release == (out.cycle + 1u) * 40u + DELAY && t == out.t_release);
+            for (i = 0u; i < 6u; ++i) {
+                uint32_t from = (out.cycle == KILL) ? KILL - 1u : out.cycle;
+                wrong += (out.value[i] != value_of(from, i));
+            }
+            if (out.cycle == KILL) {
+                CHECK(out.flags == WNC_RX_FLAG_HELD);
+            } else {
+                CHECK(out.flags == WNC_RX_FLAG_COMPLETE);
+            }
+        }
+    }
+    CHECK(released == CYCLES - 1u && wrong == 0u);
+    CHECK(rx.cnt.incomplete == 1u && rx.cnt.bad_slot == 0u && rx.dec.cnt.bad_crc == 0u);
+    /* Frames that do not carry exactly their group are rejected. */
+    memset(&f, 0, sizeof f);
+    f.link_id = 5u;
+    f.n_slots = 3u;
+    f.cycle = rx.cur;
+    f.kind = WNC_FRAME_SLOT;
+    f.slot = 1u; /* group of three */
+    f.n_values = 1u;
+    CHECK(wnc_rx_push_frame(&rx, t, &f) == WNC_REJ_SLOT_RANGE);
+    f.kind = WNC_FRAME_GROUP;
+    f.n_values = 2u;
+    CHECK(wnc_rx_push_frame(&rx, t, &f) == WNC_REJ_SLOT_RANGE);
+    f.slot = 2u; /* the group of one travels as WNC_SLOT */
+    f.n_values = 1u;
+    CHECK(wnc_rx_push_frame(&rx, t, &f) == WNC_REJ_SLOT_RANGE);
+    f.slot = 3u; /* no such group */
+    CHECK(wnc_rx_push_frame(&rx, t, &f) == WNC_REJ_SLOT_RANGE);
+    f.n_slots = 6u; /* the thesis layout's n_slots */
+    f.slot = 0u;
+    f.n_values = 2u;
+    CHECK(wnc_rx_push_frame(&rx, t, &f) == WNC_REJ_SLOT_RANGE);
+    CHECK(rx.cnt.bad_slot == 5u);
+    f.n_slots = 3u;
+    f.cycle = rx.cur + 1u; /* a cycle not sent yet: its group 0 is stored */
+    CHECK(wnc_rx_push_frame(&rx, t, &f) == 1);
+}
+
 void test_rx(void)
 {
     wt_seed(12345u);
@@ -365,4 +460,11 @@ void test_rx(void)
     check_deterministic(-200, 200);
     check_deterministic(1000, -1000); /* margin beyond the required +-200 ppm */
     check_policies();
+}
+
+/* A suite of its own: on the atmega328p it does not fit in one ELF with test_rx(). */
+void test_rx_groups(void)
+{
+    wt_seed(54321u);
+    check_groups();
 }

@@ -17,6 +17,8 @@
 #pragma GCC diagnostic ignored "-Wunused-function"
 #pragma GCC diagnostic ignored "-Wfloat-conversion"
 #pragma GCC diagnostic ignored "-Wdouble-promotion"
+#pragma GCC diagnostic ignored "-Wpragmas"
+#pragma GCC diagnostic ignored "-Waddress-of-packed-member"
 #if defined(__clang__)
 #pragma GCC diagnostic ignored "-Wimplicit-int-conversion"
 #pragma GCC diagnostic ignored "-Wshorten-64-to-32"
@@ -40,11 +42,28 @@ static inline int same_fields(const wnc_frame_t *f, const mavlink_message_t *m)
     if (f->kind == WNC_FRAME_SLOT) {
         float v = mavlink_msg_wnc_slot_get_value(m);
         return m->msgid == MAVLINK_MSG_ID_WNC_SLOT &&
-               mavlink_msg_wnc_slot_get_cycle(m) == f->cycle && memcmp(&v, &f->value, 4) == 0 &&
+               mavlink_msg_wnc_slot_get_cycle(m) == f->cycle && memcmp(&v, &f->value[0], 4) == 0 &&
                mavlink_msg_wnc_slot_get_link_id(m) == f->link_id &&
                mavlink_msg_wnc_slot_get_slot(m) == f->slot &&
                mavlink_msg_wnc_slot_get_repeat(m) == f->repeat &&
                mavlink_msg_wnc_slot_get_n_slots(m) == f->n_slots;
+    }
+    if (f->kind == WNC_FRAME_GROUP) {
+        float v[20];
+        unsigned i;
+        int same = 1;
+        (void)mavlink_msg_wnc_group_get_values(m, v);
+        for (i = 0; i < 20u; ++i) {
+            float want = (i < f->n_values) ? f->value[i] : 0.0f;
+            same = same && memcmp(&v[i], &want, 4) == 0;
+        }
+        return same && m->msgid == MAVLINK_MSG_ID_WNC_GROUP &&
+               mavlink_msg_wnc_group_get_cycle(m) == f->cycle &&
+               mavlink_msg_wnc_group_get_link_id(m) == f->link_id &&
+               mavlink_msg_wnc_group_get_slot(m) == f->slot &&
+               mavlink_msg_wnc_group_get_repeat(m) == f->repeat &&
+               mavlink_msg_wnc_group_get_n_slots(m) == f->n_slots &&
+               mavlink_msg_wnc_group_get_n_values(m) == f->n_values;
     }
     return m->msgid == MAVLINK_MSG_ID_WNC_DONE && mavlink_msg_wnc_done_get_cycle(m) == f->cycle &&
            mavlink_msg_wnc_done_get_link_id(m) == f->link_id &&

@@ -35,7 +35,8 @@ static uint8_t op_label[MAX_OP_BYTES]; /* 0 stray, 1 radio, 2 bench */
 static uint8_t oracle_buf[MAX_OP_BYTES];
 
 static const wnc_link_cfg_t downlink = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
-                                        WNC_APP_DOWNLINK_ID, GROUND_SYSID, 190u};
+                                        WNC_APP_DOWNLINK_ID, GROUND_SYSID, 190u,
+    WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
 
 static void same_nodes(void)
 {
@@ -59,7 +60,7 @@ static size_t command_frame(fz_in_t *in, uint32_t g_cycle, uint8_t *out, size_t 
     f.sysid = GROUND_SYSID;
     f.compid = 190u;
     /* Mostly a value inside the range, sometimes any bit pattern (NaN, inf, 1e38, ...). */
-    f.value = (sel & 8u) ? fz_f32(in) : (float)(int8_t)fz_u8(in) * 0.01f;
+    f.value[0] = (sel & 8u) ? fz_f32(in) : (float)(int8_t)fz_u8(in) * 0.01f;
     if (wnc_encode(&f, out, cap, &len) != WNC_OK) {
         return 0u;
     }

@@ -310,7 +310,7 @@ static void mode_signed_sequence(fz_in_t *in)
         f.kind = (uint8_t)(flags & 1u);
         f.n_slots = (flags & 2u) ? 0u : 3u; /* 0: out of range */
         f.slot = f.kind ? 0u : 2u;
-        f.value = 1.5f;
+        f.value[0] = 1.5f;
         ts = (uint64_t)((int64_t)ts + step * 64) & 0xFFFFFFFFFFFFull;
         tx.secret_key = (flags & 4u) ? wrong_key : key;
         tx.timestamp = ts;
@@ -404,7 +404,7 @@ size_t fuzz_seed(unsigned k, uint8_t *buf, size_t cap)
         memset(&f, 0, sizeof f);
         f.kind = (uint8_t)((j % 3u == 2u) ? WNC_FRAME_DONE : WNC_FRAME_SLOT);
         f.cycle = 40u * k + j / 3u;
-        f.value = 0.5f * (float)j - 3.0f;
+        f.value[0] = 0.5f * (float)j - 3.0f;
         f.link_id = (uint8_t)(1u + k % 2u);
         f.n_slots = (uint8_t)(1u + (k + 1u) % WNC_MAX_SIGNALS);
         f.slot = (uint8_t)(f.kind == WNC_FRAME_SLOT ? j % f.n_slots : 0u);

@@ -99,7 +99,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             f.cycle = s_cycle + (uint32_t)(int32_t)delta;
             f.kind = (sl == n) ? (uint8_t)WNC_FRAME_DONE : (uint8_t)WNC_FRAME_SLOT;
             f.slot = (sl == n) ? 0u : sl;
-            f.value = (sl == n) ? 0.0f : value_of(f.cycle, sl);
+            f.value[0] = (sl == n) ? 0.0f : value_of(f.cycle, sl);
             f.repeat = (uint8_t)(fz_u8(&in) % rp);
             f.n_slots = n;
             f.link_id = LINK_ID;

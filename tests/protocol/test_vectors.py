@@ -18,20 +18,7 @@ from ground.protocol import core, mavlink_dialect
 
 
 def _frame(v: dict[str, Any]) -> core.Frame:
-    f = v["fields"]
-    kind = core.FrameKind.SLOT if v["name"] == "WNC_SLOT" else core.FrameKind.DONE
-    return core.Frame(
-        kind=kind,
-        cycle=f["cycle"],
-        link_id=f["link_id"],
-        n_slots=f["n_slots"],
-        repeat=f["repeat"],
-        slot=f.get("slot", 0),
-        value=f.get("value", 0.0),
-        seq=v["seq"],
-        sysid=v["sysid"],
-        compid=v["compid"],
-    )
+    return core.Frame.from_fields(v["name"], v["fields"], v["seq"], v["sysid"], v["compid"])
 
 
 def test_vectors_made_from_current_dialect(vectors: dict[str, Any]) -> None:

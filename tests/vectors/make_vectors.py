@@ -50,6 +50,15 @@ def _cases() -> list[dict]:
         (0xFFFFFFFF, 255, 3, 8),
         (77, 2, 0, 3),
     ]
+    group_fields = [
+        # (cycle, values, link_id, slot, repeat, n_slots): slot groups, at most 6 values so that
+        # every C target's default build (WNC_MAX_GROUP 8) takes them; the last value 0.0 in
+        # one case shows MAVLink 2's trailing-zero truncation inside the values array.
+        (0, (1.0, 2.0), 1, 0, 0, 1),
+        (5, (_f32(0.1), _f32(-0.2), _f32(0.3), 4.0, -5.5, _f32(6e-7)), 1, 0, 1, 1),
+        (0xFFFFFFFF, (-1.0, 0.5, 0.0), 2, 1, 1, 2),
+        (99, (0.0, 0.0, 0.0, 0.0, 0.0, _f32(1e30)), 255, 2, 3, 3),
+    ]
     cases = []
     for i, (cycle, value, link, slot, rep, n) in enumerate(slot_fields):
         cases.append(
@@ -76,6 +85,24 @@ def _cases() -> list[dict]:
                 "sysid": 10 + i,
                 "compid": 1,
                 "fields": {"cycle": cycle, "link_id": link, "repeat": rep, "n_slots": n},
+            }
+        )
+    for i, (cycle, values, link, slot, rep, n) in enumerate(group_fields):
+        cases.append(
+            {
+                "name": "WNC_GROUP",
+                "seq": (19 * i + 5) % 256,
+                "sysid": 30 + i,
+                "compid": 100 + i,
+                "fields": {
+                    "cycle": cycle,
+                    "link_id": link,
+                    "slot": slot,
+                    "repeat": rep,
+                    "n_slots": n,
+                    "n_values": len(values),
+                    "values": [*values] + [0.0] * (20 - len(values)),
+                },
             }
         )
     return cases

@@ -171,7 +171,8 @@ static int output_is(const sent_t *s, unsigned i, float u) {
 
 int main(void) {
     const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
-                                 WNC_APP_DOWNLINK_ID, 255u, 190u};
+                                 WNC_APP_DOWNLINK_ID, 255u, 190u,
+    WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
     float u[WNC_APP_N_COMMANDS];
     for (unsigned i = 0; i < WNC_APP_N_COMMANDS; i++) {
         u[i] = cmd_min[i] + (0.25f + 0.125f * (float)i) * (cmd_max[i] - cmd_min[i]);
@@ -204,7 +205,7 @@ int main(void) {
             }
             sent_t s = tick(now, u, 0);
             bad_count += s.up_frames != 1u;
-            if (s.up.kind == WNC_FRAME_SLOT) bad_slot += s.up.value != sensor_value(s.up.slot, c);
+            if (s.up.kind == WNC_FRAME_SLOT) bad_slot += s.up.value[0] != sensor_value(s.up.slot, c);
             for (unsigned i = 0; i < WNC_APP_N_COMMANDS; i++) bad_safe += !output_is(&s, i, cmd_safe[i]);
             bad_safe += WNC_APP_HIL && s.status_safe != 1;
         }

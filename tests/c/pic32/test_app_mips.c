@@ -55,7 +55,8 @@ static unsigned long fnv1a(const uint8_t *p, size_t n) {
 static size_t mixed_stream(uint8_t *buf, size_t cap) {
     static wnc_tx_t g;
     const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
-                                 WNC_APP_DOWNLINK_ID, GROUND_SYSID, GROUND_COMPID};
+                                 WNC_APP_DOWNLINK_ID, GROUND_SYSID, GROUND_COMPID,
+    WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
     float u[WNC_APP_N_COMMANDS] = {0};
     size_t n = 0;
     uint32_t t = 0;
@@ -132,7 +133,8 @@ static int check_output_units(void) {
     static wnc_app_t si, out;
     static wnc_tx_t g;
     const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
-                                 WNC_APP_DOWNLINK_ID, GROUND_SYSID, GROUND_COMPID};
+                                 WNC_APP_DOWNLINK_ID, GROUND_SYSID, GROUND_COMPID,
+    WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
     float gain[WNC_APP_N_COMMANDS], offset[WNC_APP_N_COMMANDS];
     int fail = 0, live = 0;
     float worst = 0.0f;
@@ -228,7 +230,8 @@ int main(void) {
     if (check_output_units()) return 1;
     static wnc_tx_t ground;
     const wnc_link_cfg_t down = {WNC_APP_SLOT_TICKS, WNC_APP_N_COMMANDS, WNC_APP_REPEATS,
-                                 WNC_APP_DOWNLINK_ID, GROUND_SYSID, GROUND_COMPID};
+                                 WNC_APP_DOWNLINK_ID, GROUND_SYSID, GROUND_COMPID,
+    WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
     if (wnc_app_init(&app, T0) != WNC_OK || wnc_tx_init(&ground, &down, T0, 0u) != WNC_OK) {
         printf("init failed\n");
         return 1;
