@@ -15,17 +15,20 @@ measures of the time the CPU works:
 The tick work (cycles per tick) is the time the debug pin is high: from the tick to the end of
 its work, with the ADC conversions of a cycle start, during which the CPU sleeps, included.
 
-``python -m hil.tick_cost [--board uno] [--plant bench6x3] [--seconds 3] [--json]``
+``python -m hil.tick_cost [--board uno] [--config bench6x3] [--seconds 3] [--json]``
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from dataclasses import asdict, dataclass
+from typing import NoReturn
 
 import numpy as np
 
+from ground.protocol.node_config import CONFIG_DIR
 from hil.bench_run import run_bench
 
 __all__ = ["TickCost", "measure"]
@@ -133,8 +136,33 @@ def measure(board: str = "uno", plant: str = "bench6x3", seconds: float = 3.0,
     )
 
 
+def _summary(board: str, config: str, real: TickCost, images: list[TickCost]) -> dict:
+    """The ``--json`` object: the real image's figures first, every image measured after."""
+    return {
+        "board": board,
+        "config": config,
+        "image": real.image,
+        "cpu_load_pct": real.cpu_load_pct,
+        "tick_cycles_median": real.median_cycles,
+        "tick_cycles_p99": real.p99_cycles,
+        "tick_cycles_max": real.max_cycles,
+        "tick_period_cycles": real.tick_period_cycles,
+        "main_loop_load_pct": real.main_loop_load_pct,
+        "images": [asdict(r) for r in images],
+    }
+
+
+def _fail(message: str, code: int) -> NoReturn:
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(code)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Command line: print the tick cost of one or more images.
+
+    ``--json`` prints one object (strict JSON): the real image's ``cpu_load_pct``,
+    ``tick_cycles_median``, ``tick_cycles_max`` (and p99, period, main-loop load) of the first
+    board, and under ``images`` every image measured (real and HIL, per board).
 
     Parameters
     ----------
@@ -143,17 +171,25 @@ def main(argv: list[str] | None = None) -> None:
     """
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--board", action="append", choices=sorted(_PINS))
-    ap.add_argument("--plant", default="bench6x3")
+    ap.add_argument("--config", "--plant", dest="config", default="bench6x3",
+                    help="node description firmware/config/NAME.toml the images were built for")
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    results = [
-        measure(b, args.plant, args.seconds, hil)
-        for b in (args.board or ["uno", "mega2560"])
-        for hil in (False, True)
-    ]
+    if not (CONFIG_DIR / f"{args.config}.toml").is_file():
+        names = ", ".join(sorted(p.stem for p in CONFIG_DIR.glob("*.toml")))
+        _fail(f"--config must name a node description in firmware/config ({names})", 2)
+    if not 1.5 <= args.seconds <= 600.0:  # the 1 s warm-up is left out of the statistics
+        _fail("--seconds must be in 1.5..600", 2)
+    boards = args.board or ["uno", "mega2560"]
+    try:
+        results = [measure(b, args.config, args.seconds, hil) for b in boards
+                   for hil in (False, True)]  # fmt: skip
+    except FileNotFoundError as exc:
+        _fail(f"{exc} (build the images with `make firmware-app`, simavr with `make hil-tools`)", 1)
     if args.json:
-        print(json.dumps([asdict(r) for r in results], indent=2))
+        print(json.dumps(_summary(boards[0], args.config, results[0], results), indent=2,
+                         allow_nan=False))  # fmt: skip
         return
     print(f"tick cost in simavr ({args.seconds:.0f} s of the ideal loop, T_s/r_p tick)")
     print(

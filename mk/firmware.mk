@@ -6,6 +6,8 @@
 
 FW_BUILD   := $(BUILD)/firmware
 FW_PLANTS  := quadrotor crane bench6x3 pmsm
+# AVR images also for the grouped benchmark node (issue 16: the CPU-load comparison on the Uno).
+FW_AVR_PLANTS := $(FW_PLANTS) bench6x3-grouped
 # The boards' sources: main.c compiles the main loop (wnc_main.c) into its own translation unit.
 FW_APP_SRCS := $(filter-out firmware/app/wnc_main.c,$(wildcard firmware/app/*.c))
 FW_APP_DEPS := $(wildcard firmware/app/*.c)
@@ -26,6 +28,11 @@ $(FW_BUILD)/%/wnc_app_config.h: firmware/config/%.toml ground/protocol/node_conf
 	@mkdir -p $(@D)
 	$(VPY) -m ground.protocol.node_config header $< $@
 
+# The core's compile-time group size of a node's AVR images (-DWNC_MAX_GROUP=<largest group>).
+$(FW_BUILD)/%/core.flags: firmware/config/%.toml ground/protocol/node_config.py $(SETUP_STAMP)
+	@mkdir -p $(@D)
+	$(VPY) -m ground.protocol.node_config core-flags $< $@
+
 $(FW_BUILD)/%/bench.dbc: firmware/config/%.toml ground/protocol/node_config.py $(SETUP_STAMP)
 	@mkdir -p $(@D)
 	$(VPY) -m ground.protocol.node_config dbc $< $@
@@ -33,8 +40,10 @@ $(FW_BUILD)/%/bench.dbc: firmware/config/%.toml ground/protocol/node_config.py $
 # $(1) board, $(2) plant, $(3) suffix ("" or -hil), $(4) WNC_APP_HIL value
 define fw_avr_image
 $(FW_BUILD)/$(1)-$(2)$(3).elf: $(FW_APP_DEPS) $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) \
-    firmware/avr/bsp_avr.c $(CORE_AVR_PORT_HDR) $(FW_BUILD)/$(2)/wnc_app_config.h $(MAVLINK_STAMP) | apt
+    firmware/avr/bsp_avr.c $(CORE_AVR_PORT_HDR) $(FW_BUILD)/$(2)/wnc_app_config.h \
+    $(FW_BUILD)/$(2)/core.flags $(MAVLINK_STAMP) | apt
 	avr-gcc -mmcu=$(fw_mcu_$(1)) $(FW_AVR_CFLAGS) -I$(FW_BUILD)/$(2) -DWNC_APP_HIL=$(4) \
+	  $$$$(cat $(FW_BUILD)/$(2)/core.flags) \
 	  $(FW_APP_SRCS) firmware/avr/bsp_avr.c $(FW_CORE_SRCS) $(FW_AVR_LDFLAGS) -o $$@
 $(FW_BUILD)/$(1)-$(2)$(3).hex: $(FW_BUILD)/$(1)-$(2)$(3).elf
 	avr-objcopy -O ihex -R .eeprom $$< $$@
@@ -42,11 +51,11 @@ FW_AVR_IMAGES += $(FW_BUILD)/$(1)-$(2)$(3).hex
 endef
 
 FW_AVR_IMAGES :=
-$(foreach b,uno mega2560,$(foreach p,$(FW_PLANTS),\
+$(foreach b,uno mega2560,$(foreach p,$(FW_AVR_PLANTS),\
   $(eval $(call fw_avr_image,$(b),$(p),,0))$(eval $(call fw_avr_image,$(b),$(p),-hil,1))))
 
 .PHONY: firmware-app firmware-app-sizes
-firmware-app: $(FW_AVR_IMAGES) $(foreach p,$(FW_PLANTS),$(FW_BUILD)/$(p)/bench.dbc)
+firmware-app: $(FW_AVR_IMAGES) $(foreach p,$(FW_AVR_PLANTS),$(FW_BUILD)/$(p)/bench.dbc)
 
 # Flash = text + data (initialised data is stored in flash), RAM = data + bss (static, no stack).
 firmware-app-sizes: firmware-app
