@@ -51,14 +51,14 @@ def scenario_data() -> dict[str, Any]:
 
 
 def link_delays_s(cfg: NodeConfig, zoh: bool = False) -> tuple[float, float]:
-    """``(τ_u, τ_ψ)``: command and measurement delays ``3(n_s+1)T_s`` from the C core.
+    """``(τ_u, τ_ψ)``: command and measurement delays ``3(n_g+1)T_s`` from the C core.
 
     Parameters
     ----------
     cfg : NodeConfig
         Node description (T_s, r_p, signal counts).
     zoh : bool
-        Reconstruction by ZOH instead of delayed interpolation: ``τ = (n_s+1)T_s``.
+        Reconstruction by ZOH instead of delayed interpolation: ``τ = (n_g+1)T_s``.
 
     Returns
     -------
@@ -68,8 +68,10 @@ def link_delays_s(cfg: NodeConfig, zoh: bool = False) -> tuple[float, float]:
     from ground.protocol.core import Mode, delay
 
     mode = Mode.ZOH if zoh else Mode.DQI
-    tau_u = delay(len(cfg.commands), cfg.slot_s, cfg.repeats, mode).tau_s
-    tau_psi = delay(len(cfg.measured), cfg.slot_s, cfg.repeats, mode).tau_s
+    # n_g slot groups per direction (n_g = n_s in the thesis layout): tau = 3 (n_g + 1) T_s.
+    n_g_u, n_g_psi = len(cfg.downlink_group_lens), len(cfg.uplink_group_lens)
+    tau_u = delay(len(cfg.commands), cfg.slot_s, cfg.repeats, mode, n_g_u).tau_s
+    tau_psi = delay(len(cfg.measured), cfg.slot_s, cfg.repeats, mode, n_g_psi).tau_s
     return tau_u, tau_psi
 
 

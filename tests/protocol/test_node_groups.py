@@ -100,3 +100,14 @@ def test_tick_cost_json_summary_names_the_figures() -> None:
     assert out["cpu_load_pct"] == 9.5
     assert out["tick_cycles_median"] == 900.0 and out["tick_cycles_max"] == 1000
     assert [i["image"] for i in out["images"]] == ["uno-x", "uno-x-hil"]
+
+
+def test_controller_design_takes_tau_from_the_node_description() -> None:
+    from scenarios.controllers import link_delays_s
+
+    # (tau_u, tau_psi): 3 (n_g + 1) T_s per direction, groups included.
+    assert link_delays_s(load_node_config("bench6x3")) == pytest.approx((0.12, 0.21))
+    assert link_delays_s(load_node_config("bench6x3-grouped")) == pytest.approx((0.12, 0.12))
+    assert link_delays_s(load_node_config("bench6x3-grouped"), zoh=True) == pytest.approx(
+        (0.04, 0.04)
+    )
