@@ -45,7 +45,14 @@
 #error "WNC_APP_TICK_HZ must be F_CPU/64 on AVR (Timer1 prescaler 64)"
 #endif
 
-#define RING 64u /* bytes per ring: > two frames of either kind; a power of two (index mask) */
+/* Bytes per ring: > two frames of either kind; a power of two (index mask). A node with slot
+ * groups (WNC_MAX_GROUP > 1) sends longer radio frames (45 B for a group of 6), which with the
+ * bench reports of a tick (3 x 13 B on the Uno's shared UART) do not fit 64 B. */
+#if WNC_MAX_GROUP > 1
+#define RING 128u
+#else
+#define RING 64u
+#endif
 #if (RING & (RING - 1u)) != 0u || RING > 256u
 #error "RING must be a power of two <= 256"
 #endif
