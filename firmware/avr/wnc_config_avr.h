@@ -14,5 +14,11 @@
  * read with LPM: 256 B of RAM saved on a signing build (wnc_config.h, WNC_ROM). */
 #define WNC_ROM PROGMEM
 #define WNC_ROM_U32(p) pgm_read_dword(p)
+/* No slot groups unless the build asks for them (-DWNC_MAX_GROUP=n, the firmware of a grouped
+ * node: mk/firmware.mk takes n from its node description): the group code costs about 600 B of
+ * the core's 6 KB flash budget on the atmega328p, which a thesis-layout node does not need. */
+#ifndef WNC_MAX_GROUP
+#define WNC_MAX_GROUP 1
+#endif
 
 #endif /* WNC_CONFIG_AVR_H */
