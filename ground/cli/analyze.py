@@ -22,11 +22,15 @@ and are printed as ``warning (code): …`` on stderr; two methods that disagree 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+
+from ground.cli import validate
+from ground.cli.errors import fail as _fail
+from ground.cli.output import dumps, plain
+from ground.cli.progress import Progress
 
 app = typer.Typer(
     help="Analyse delay systems: rightmost roots, delay margin, H-infinity norm, J_d.",
@@ -36,11 +40,6 @@ app = typer.Typer(
 _JSON_HELP = "Print one JSON object instead of tables."
 _K_HELP = 'Feedback gain, rows separated by ";" and entries by ",", e.g. "1,2,3;4,5,6".'
 _TAU_HELP = "Total loop delay τ1 + τ2 (s) at which J_d and the roots are evaluated."
-
-
-def _fail(message: str, code: int = 2) -> typer.Exit:
-    typer.echo(f"error: {message}", err=True)
-    return typer.Exit(code=code)
 
 
 def _parse_matrix(text: str, shape: tuple[int, int] | None = None, name: str = "gain") -> Any:
@@ -71,23 +70,10 @@ def _warnings_json(*groups: Any) -> list[dict[str, str]]:
     return out
 
 
-def _finite(o: Any) -> Any:
-    """Strict JSON: NaN → null, ±inf → "inf"/"-inf" (an infinite delay margin is meaningful)."""
-    if isinstance(o, float) and o != o:
-        return None
-    if isinstance(o, float) and o in (float("inf"), float("-inf")):
-        return "inf" if o > 0 else "-inf"
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, list | tuple):
-        return [_finite(v) for v in o]
-    return o
-
-
 def _emit(result: dict[str, Any], as_json: bool, title: str) -> None:
-    result = _finite(json.loads(json.dumps(result, default=_default)))
+    result = plain(result)
     if as_json:
-        typer.echo(json.dumps(result, allow_nan=False))
+        typer.echo(dumps(result))
         return
     from rich.console import Console
     from rich.table import Table
@@ -103,24 +89,19 @@ def _emit(result: dict[str, Any], as_json: bool, title: str) -> None:
         elif key in ("rightmost_roots", "delay_free_poles"):
             text = "\n".join(f"{re:+.6f} {im:+.6f}j" for re, im in value)
         else:
-            text = json.dumps(value, default=_default)
+            text = dumps(value)
         table.add_row(key, text)
     Console().print(table)
 
 
-def _default(o: Any) -> Any:
-    import numpy as np
-
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(type(o).__name__)
-
-
 @app.command()
 def quadrotor(
-    K: Annotated[str | None, typer.Option("--K", help=_K_HELP + " 2×6 for the quadrotor.")] = None,
+    K: Annotated[
+        str | None,
+        typer.Option(
+            "--k", "--K", help="Gain K (thesis K). " + _K_HELP + " 2×6 for the quadrotor."
+        ),
+    ] = None,
     k2: Annotated[
         str | None,
         typer.Option("--k2", help="Instead of --K: row k2 (6 values); k1 by pole placement."),
@@ -142,12 +123,10 @@ def quadrotor(
     """
     from ground.controller.design.quadrotor import QuadrotorDesign
 
-    try:
-        vx, vz = (float(v) for v in trim.split(","))
-    except ValueError:
-        raise _fail(f"--trim must be VX,VZ (two numbers), got {trim!r}") from None
-    if tau < 0.0:
-        raise _fail("--tau must be >= 0")
+    vx, vz = validate.pair("--trim", trim, ("VX", "VZ"), unit="m/s")
+    tau = _tau(tau)
+    validate.finite_positive("--rho", rho)
+    validate.finite_positive("--delta-rho", delta_rho)
     design = QuadrotorDesign(vx, vz)
     placed = None
     if K is not None:
@@ -194,8 +173,13 @@ def pmsm(
     """Ch. 2: §2.3.1 conditions (a)–(c) of the inner loop and the outer-loop delay margins."""
     from ground.controller.design.pmsm import PMSMDesign
 
-    if psi_r is not None and psi_r <= 0.0:
-        raise _fail("--psi-r must be positive")
+    validate.finite_positive("--psi-r", psi_r, unit="N m/A")
+    validate.finite_positive("--lambda1", lambda1, unit="1/s")
+    validate.finite_positive("--lambda2", lambda2, unit="1/s")
+    validate.finite("--fp", f_p)
+    validate.finite("--fi", f_i)
+    validate.finite("--lam", lam, unit="1/s")
+    tau = _tau(tau)
     result = PMSMDesign(psi_r=psi_r).analyze(lambda1, lambda2, f_p, f_i, tau, lam)
     _emit(result, as_json, "PMSM (ch. 2)")
 
@@ -203,14 +187,19 @@ def pmsm(
 def _grid(text: str, name: str) -> Any:
     import numpy as np
 
-    try:
-        lo, hi, n = text.split(":")
-        values = np.linspace(float(lo), float(hi), int(n))
-    except ValueError:
-        raise _fail(f"{name} must be MIN:MAX:N, got {text!r}") from None
-    if values.size < 1:
-        raise _fail(f"{name} needs N >= 1")
-    return values
+    lo, hi, n = validate.grid(name, text)
+    return np.linspace(lo, hi, n)
+
+
+#: Largest total delay accepted by the analyses, in s: the certified spectrum needs a
+#: Chebyshev grid that grows with τ·|s|; the loops of WNC have delays below a second.
+TAU_MAX_S = 100.0
+
+
+def _tau(tau: float, name: str = "--tau") -> float:
+    value = validate.finite(name, tau, lo=0.0, hi=TAU_MAX_S, unit="s")
+    assert value is not None
+    return value
 
 
 @app.command("pmsm-region")
@@ -230,6 +219,7 @@ def pmsm_region(
     """Fig. 2.2(a): where the inner loop is stable independently of the delay (§2.3.1 a–c)."""
     from ground.controller.design.pmsm import PMSMDesign
 
+    validate.finite_positive("--psi-r", psi_r, unit="N m/A")
     l1, l2 = _grid(lambda1, "--lambda1"), _grid(lambda2, "--lambda2")
     design = PMSMDesign(psi_r=psi_r)
     region = design.delay_independent_region(l1, l2)
@@ -268,13 +258,20 @@ def pmsm_margins(
     from ground.controller.delay_margin import regional_delay_margin
     from ground.controller.design.pmsm import PMSMDesign
 
+    validate.finite_positive("--psi-r", psi_r, unit="N m/A")
+    validate.finite_positive("--lambda1", lambda1, unit="1/s")
+    validate.finite_positive("--lambda2", lambda2, unit="1/s")
+    validate.finite("--lam", lam, unit="1/s")
     fp, fi = _grid(f_p, "--fp"), _grid(f_i, "--fi")
     design = PMSMDesign(psi_r=psi_r)
     margins = np.zeros((fp.size, fi.size))
+    bar = Progress("analyze pmsm-margins", total=margins.size, unit="gains")
     for a, p_gain in enumerate(fp):
         for b, i_gain in enumerate(fi):
             A0, A1 = design.outer_loop(lambda1, lambda2, float(p_gain), float(i_gain))
             margins[a, b] = regional_delay_margin(A0, A1, lam, 2.0).tau_s / 2.0
+            bar.update(a * fi.size + b + 1)
+    bar.close()
     result = {
         "plant": "pmsm",
         "psi_r": design.psi_r,
@@ -302,9 +299,17 @@ def _checked_margin(loop: Any, gain: Any) -> Any:
         raise _fail(f"the delay margin is not reliable: {exc}", 1) from None
 
 
+def _verdict(loop: Any, gain: Any, tau: float) -> Any:
+    """The stability verdict of ``x' = A x + B gain x(t − τ)`` (one function for every command)."""
+    from ground.controller.stability import stability_verdict
+
+    return stability_verdict(loop.A, loop.B @ gain, tau, loop.C)
+
+
 def _loop_report(loop: Any, gain: Any, tau: float) -> dict[str, Any]:
     m = _checked_margin(loop, gain)
-    stable = bool(tau < m.margin_s)
+    verdict = _verdict(loop, gain, tau)
+    stable = verdict.stable
     roots = loop.closed_loop_dde(gain, tau).rightmost(6)
     out: dict[str, Any] = {
         "tau_s": tau,
@@ -315,10 +320,11 @@ def _loop_report(loop: Any, gain: Any, tau: float) -> dict[str, Any]:
         "margin_methods_agree": m.methods_agree,
         "crossing_omega_rad_s": m.omega_rad_s,
         "stable_at_tau": stable,
+        "stability": verdict.to_json(),
         "rightmost_roots": [[float(r.real), float(r.imag)] for r in roots.roots],
         "rightmost_root_multiplicity": list(roots.multiplicity),
     }
-    warns = [m.warnings, roots.warnings]
+    warns = [m.warnings, roots.warnings, verdict.warnings]
     if loop.Q.shape[1]:
         # Norms of an unstable loop are infinite: reported as null.
         out["J_d"] = out["hinf_norm"] = None
@@ -339,6 +345,7 @@ def _generic_plant(name: str, K: str, tau: float, as_json: bool) -> None:
         plant = get_plant(name)
     except KeyError as exc:
         raise _fail(str(exc.args[0])) from None
+    tau = _tau(tau)
     lm = plant.linearize(plant.trim())
     gain = _parse_matrix(K, (lm.B.shape[1], lm.L.shape[0]))
     loop = DelayedStateFeedback(lm.A, lm.B, lm.Q, lm.C)
@@ -348,7 +355,12 @@ def _generic_plant(name: str, K: str, tau: float, as_json: bool) -> None:
 
 @app.command()
 def robot(
-    K: Annotated[str, typer.Option("--K", help=_K_HELP + " m×q (inputs × measured outputs).")],
+    K: Annotated[
+        str,
+        typer.Option(
+            "--k", "--K", help="Gain K (thesis K). " + _K_HELP + " m×q (inputs × measured outputs)."
+        ),
+    ],
     tau: Annotated[float, typer.Option("--tau", help=_TAU_HELP)] = 0.33,
     as_json: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
 ) -> None:
@@ -358,7 +370,12 @@ def robot(
 
 @app.command()
 def crane(
-    K: Annotated[str, typer.Option("--K", help=_K_HELP + " m×q (inputs × measured outputs).")],
+    K: Annotated[
+        str,
+        typer.Option(
+            "--k", "--K", help="Gain K (thesis K). " + _K_HELP + " m×q (inputs × measured outputs)."
+        ),
+    ],
     tau: Annotated[float, typer.Option("--tau", help=_TAU_HELP)] = 0.0,
     as_json: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
 ) -> None:
@@ -367,10 +384,16 @@ def crane(
 
 
 def _controller_loop(path: Path) -> tuple[Any, Any, Any, float]:
+    """The controller file's loop without its cyclic states (as the stability verdict sees it).
+
+    A cyclic state (e.g. the crane's slew angle) feeds nothing and is measured by nothing: its
+    root s = 0 is the same for every controller, and it does not enter the disturbance map.
+    """
     import numpy as np
 
     from ground.controller.controller_file import ControllerFileError, load
     from ground.controller.delay_loop import DelayedStateFeedback
+    from ground.controller.stability import non_cyclic_states
 
     try:
         cf = load(path)
@@ -379,8 +402,10 @@ def _controller_loop(path: Path) -> tuple[Any, Any, Any, float]:
     lm = cf.linear_model
     A, B, C, L = (np.asarray(lm[k], dtype=float) for k in ("A", "B", "C", "L"))
     Q = np.asarray(lm.get("Q", np.zeros((A.shape[0], 0))), dtype=float).reshape(A.shape[0], -1)
-    loop = DelayedStateFeedback(A, B, Q, C)
-    return cf, loop, cf.K @ L, cf.tau1_s + cf.tau2_s
+    gain = cf.K @ L
+    keep = non_cyclic_states(A, B @ gain, C)
+    loop = DelayedStateFeedback(A[np.ix_(keep, keep)], B[keep], Q[keep], C[:, keep])
+    return cf, loop, gain[:, keep], cf.tau1_s + cf.tau2_s
 
 
 _RAY_HELP = (
@@ -394,10 +419,13 @@ def margin(
         Path | None, typer.Option("--controller", help="Controller file (JSON) to analyse.")
     ] = None,
     a0: Annotated[
-        str | None, typer.Option("--A0", help="Instead of --controller: A0 of x' = A0 x + …")
+        str | None,
+        typer.Option("--a0", "--A0", help="Instead of --controller: A0 of x' = A0 x + …"),
     ] = None,
-    a1: Annotated[str | None, typer.Option("--A1", help="A1 (delayed by τ1).")] = None,
-    a2: Annotated[str | None, typer.Option("--A2", help="A2 (delayed by τ2; needs --ray).")] = None,
+    a1: Annotated[str | None, typer.Option("--a1", "--A1", help="A1 (delayed by τ1).")] = None,
+    a2: Annotated[
+        str | None, typer.Option("--a2", "--A2", help="A2 (delayed by τ2; needs --ray).")
+    ] = None,
     ray: Annotated[float | None, typer.Option("--ray", help=_RAY_HELP)] = None,
     tau1_max: Annotated[
         float, typer.Option("--tau1-max", help="Search bound of τ1 for --ray with --A2 (s).")
@@ -411,9 +439,10 @@ def margin(
     depends on τ1 + τ2 only (τ1* = τ*/(1 + C)); with --A2 the two-delay system
     x' = A0 x + A1 x(t − τ1) + A2 x(t − τ2) is scanned along the ray.
     """
-    if ray is not None and not (ray >= 0.0 and ray < float("inf")):
-        raise _fail("--ray must be a finite number >= 0")
+    validate.finite("--ray", ray, lo=0.0)
+    validate.finite_positive("--tau1-max", tau1_max, unit="s")
     if controller is not None:
+        validate.input_file("--controller", controller)
         if a0 is not None or a1 is not None or a2 is not None:
             raise _fail("give either --controller or --A0/--A1[/--A2], not both")
         result = _controller_margin(controller, ray)
@@ -429,6 +458,7 @@ def margin(
 def _controller_margin(controller: Path, ray: float | None) -> dict[str, Any]:
     cf, loop, gain, tau = _controller_loop(controller)
     m = _checked_margin(loop, gain)
+    verdict = _verdict(loop, gain, tau)
     roots = loop.closed_loop_dde(gain, tau).rightmost(6)
     result = {
         "plant": cf.plant,
@@ -439,7 +469,8 @@ def _controller_margin(controller: Path, ray: float | None) -> dict[str, Any]:
         "delay_margin_frequency_sweep_s": m.sweep_s,
         "margin_methods_agree": m.methods_agree,
         "crossing_omega_rad_s": m.omega_rad_s,
-        "stable_at_design_delay": bool(tau < m.margin_s),
+        "stable_at_design_delay": verdict.stable,
+        "stability": verdict.to_json(),
         "rightmost_roots": [[float(r.real), float(r.imag)] for r in roots.roots],
         "rightmost_root_multiplicity": list(roots.multiplicity),
     }
@@ -449,7 +480,7 @@ def _controller_margin(controller: Path, ray: float | None) -> dict[str, Any]:
         result["ray_c"] = ray
         result["ray_margin_tau1_s"] = m.margin_s / (1.0 + ray)
         result["ray_margin_tau2_s"] = ray * m.margin_s / (1.0 + ray)
-    result["warnings"] = _warnings_json(m.warnings, roots.warnings)
+    result["warnings"] = _warnings_json(m.warnings, roots.warnings, verdict.warnings)
     return result
 
 
@@ -509,9 +540,11 @@ def _matrix_margin(
 
 @app.command()
 def region(
-    a0: Annotated[str, typer.Option("--A0", help="A0 of x' = A0 x + A1 x(t − τ1) + A2 x(t − τ2).")],
-    a1: Annotated[str, typer.Option("--A1", help="A1 (delayed by τ1).")],
-    a2: Annotated[str, typer.Option("--A2", help="A2 (delayed by τ2).")],
+    a0: Annotated[
+        str, typer.Option("--a0", "--A0", help="A0 of x' = A0 x + A1 x(t − τ1) + A2 x(t − τ2).")
+    ],
+    a1: Annotated[str, typer.Option("--a1", "--A1", help="A1 (delayed by τ1).")],
+    a2: Annotated[str, typer.Option("--a2", "--A2", help="A2 (delayed by τ2).")],
     tau1: Annotated[str, typer.Option("--tau1", help="Grid of τ1 as MIN:MAX:N (s).")] = "0:2:21",
     tau2: Annotated[str, typer.Option("--tau2", help="Grid of τ2 as MIN:MAX:N (s).")] = "0:2:21",
     plot: Annotated[
@@ -522,8 +555,10 @@ def region(
     """Stability region in the (τ1, τ2) plane on a grid, with its boundary curves."""
     from ground.controller.multi_delay import stability_region
 
-    A0, A1, A2 = _square_matrices(a0, a1, a2)
     t1, t2 = _grid(tau1, "--tau1"), _grid(tau2, "--tau2")
+    A0, A1, A2 = _square_matrices(a0, a1, a2)
+    if plot is not None:
+        plot = validate.output_file("--plot", plot)
     for t, name in ((t1, "--tau1"), (t2, "--tau2")):
         if t.size < 2 or t[0] < 0.0 or not bool((t[1:] > t[:-1]).all()):
             raise _fail(f"{name} must be an increasing grid of delays >= 0 with N >= 2")
@@ -567,12 +602,20 @@ def hinf(
     """H∞ norm (σ_max) and max element norm of the disturbance map ``C(sI − A − e^{−sτ}BKL)⁻¹Q``."""
     from ground.controller.analysis_warnings import UnstableLoopError
 
+    validate.input_file("--controller", controller)
+    if tau is not None:
+        tau = _tau(tau)
     cf, loop, gain, tau_file = _controller_loop(controller)
     tau = tau_file if tau is None else tau
-    if not (tau >= 0.0 and tau < float("inf")):
-        raise _fail("--tau must be a finite number >= 0")
     if loop.Q.shape[1] == 0:
         raise _fail(f"{controller}: the design model has no disturbance input (Q is empty)")
+    verdict = _verdict(loop, gain, tau)
+    if not verdict.stable:
+        raise _fail(
+            f"{controller}: no H∞ norm, the loop is "
+            f"{'unstable' if verdict.certified else 'not certified stable'} ({verdict.reason})",
+            1,
+        )
     try:
         sigma = loop.disturbance_hinf(gain, tau, "sigma")
         element = loop.disturbance_hinf(gain, tau, "elementwise")

@@ -257,7 +257,7 @@ def save(cf: ControllerFile, path: str | Path) -> Path:
     cf : ControllerFile
         The controller to write (:meth:`ControllerFile.to_json`).
     path : str or pathlib.Path
-        Destination file (overwritten; its folder must exist).
+        Destination file (replaced atomically; its folder must exist).
 
     Returns
     -------
@@ -265,7 +265,11 @@ def save(cf: ControllerFile, path: str | Path) -> Path:
         ``path``.
     """
     path = Path(path)
-    path.write_text(json.dumps(cf.to_json(), indent=1) + "\n")
+    text = json.dumps(cf.to_json(), indent=1, allow_nan=False) + "\n"
+    # Written beside and renamed: a reader (or an interrupted design) never sees half a file.
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
     return path
 
 

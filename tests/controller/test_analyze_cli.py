@@ -54,47 +54,12 @@ def test_pmsm_json() -> None:
     assert data["regional_margin_s"] > 0.15
 
 
-def _controller_file(tmp_path, K) -> str:
-    """Minimal valid controller file (schema of ground.controller.controller_file) for a
-    double integrator with a PD gain; G is a trivial identity realization."""
-    A = [[0.0, 1.0], [0.0, -0.1]]
-    data = {
-        "format": "wnc-controller",
-        "version": 1,
-        "plant": "test",
-        "trim": {},
-        "tau1_s": 0.1,
-        "tau2_s": 0.2,
-        "actuation": "tau1",
-        "rate_hz": 100.0,
-        "K": K,
-        "G": {"basis_s": [0.1, 0.2], "entries": [[{"den": [1.0], "terms": []}]]},
-        "realization": {
-            "A": [[-1.0]],
-            "B": [[1.0]],
-            "outputs": [{"exponents": [0, 0], "C": [[1.0]], "D": [[0.0]]}],
-        },
-        "linear_model": {
-            "A": A,
-            "B": [[0.0], [1.0]],
-            "C": [[1.0, 0.0]],
-            "L": [[1.0, 0.0], [0.0, 1.0]],
-            "Q": [[0.0], [1.0]],
-        },
-        "design": {},
-        "achieved": {},
-    }
-    path = tmp_path / "ctrl.json"
-    path.write_text(json.dumps(data))
-    return str(path)
-
-
-def test_margin_and_hinf_of_controller_file(tmp_path) -> None:
+def test_margin_and_hinf_of_controller_file(write_controller) -> None:
     from ground.controller.delay_margin import delay_margin
     from ground.controller.hinf import hinf_norm
 
     K = [[-1.0, -1.2]]
-    path = _controller_file(tmp_path, K)
+    path = write_controller(K)  # double integrator with a PD gain, τ1 + τ2 = 0.3 s
     res = runner.invoke(app, ["analyze", "margin", "--controller", path, "--json"])
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
@@ -114,10 +79,10 @@ def test_margin_and_hinf_of_controller_file(tmp_path) -> None:
     assert data["hinf_norm"] == pytest.approx(hinf_norm(H).norm, rel=1e-8)
 
 
-def test_controller_file_errors(tmp_path) -> None:
+def test_controller_file_errors(tmp_path, write_controller) -> None:
     res = runner.invoke(app, ["analyze", "margin", "--controller", str(tmp_path / "no.json")])
     assert res.exit_code != 0 and "no such file" in res.output
-    path = _controller_file(tmp_path, [[1.0, 1.0]])  # positive feedback: unstable
+    path = write_controller([[1.0, 1.0]])  # positive feedback: unstable
     res = runner.invoke(app, ["analyze", "hinf", "--controller", path])
     assert res.exit_code != 0 and "unstable" in res.output
 

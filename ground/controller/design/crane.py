@@ -14,12 +14,13 @@ Procedure (§3.2.10–3.2.11):
 
 The analysis reports the delay margin of ``ẋ = A x + B K L x(t − τ_1 − τ_2)`` with the cyclic
 slew angle ``q_1`` removed (a zero eigenvalue no feedback through ψ can move; it is invisible in
-``y``), and the spectral abscissa at the design delay.
+``y``), and the verdict at the design delay of
+:func:`ground.controller.stability.stability_verdict` (root count and certified spectrum; the
+loop is unstable at τ = 0 and stable in windows of the delay).
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping
 from typing import Any
 
@@ -121,6 +122,7 @@ def design(
         zero_dynamics_eigenvalues,
     )
     from ground.controller.delay_margin import delay_margin, spectral_abscissa
+    from ground.controller.stability import non_cyclic_states, stability_verdict
     from plants.registry import get_plant
 
     data = load_design_data("crane")
@@ -132,7 +134,7 @@ def design(
     lm = plant_model.linearize(op)
     K = np.asarray(data["K"], dtype=float)
     plant = DelayedPlant(lm.A, lm.B, lm.C, lm.L, tau1, tau2, Q=lm.Q, actuation="tau2")
-    keep = _non_cyclic_states(lm.A, lm.C, lm.L)
+    keep = non_cyclic_states(lm.A, lm.L, lm.C)
     # Zeros of the model without the cyclic coordinate: the latter is a decoupling zero at
     # s = 0 (uncontrollable and unobservable) that never appears in G.
     zeros = zero_dynamics_eigenvalues(lm.A[np.ix_(keep, keep)], lm.B[keep], lm.C[:, keep])
@@ -155,16 +157,17 @@ def design(
     A0 = lm.A[np.ix_(keep, keep)]
     A1 = (lm.B @ K @ lm.L)[np.ix_(keep, keep)]
     margin = delay_margin(A0, A1)
-    windows = stable_delay_windows(A0, A1, float(data["window_tau_max_s"]))
-    abscissa_0 = spectral_abscissa(A0, A1, 0.0)
-    abscissa = spectral_abscissa(A0, A1, tau1 + tau2)
+    verdict = stability_verdict(
+        lm.A, lm.B @ K @ lm.L, tau1 + tau2, lm.C, float(data["window_tau_max_s"])
+    )
     achieved = {
         "J": None,
         "delay_margin_s": margin,
-        "spectral_abscissa_at_0": abscissa_0,
-        "spectral_abscissa_at_design_delay": abscissa,
-        "stable_at_design_delay": bool(abscissa < 0.0),
-        "stable_delay_windows_s": windows,
+        "spectral_abscissa_at_0": spectral_abscissa(A0, A1, 0.0),
+        "spectral_abscissa_at_design_delay": verdict.spectral_abscissa,
+        "stable_at_design_delay": verdict.stable,
+        "stable_delay_windows_s": verdict.windows_s,
+        "stability": verdict.to_json(),
         "decoupling_offdiag_rel": float(np.abs(off).max() / np.abs(hd).max()),
         "decoupling_diag_abs_err": float(np.abs(H[:, range(p), range(p)] - hd).max()),
         "G_poles_max_real": float(dz.poles().real.max()),
@@ -196,8 +199,8 @@ def design(
 
 def stable_delay_windows(A0: Array, A1: Array, tau_max_s: float) -> list[list[float]]:
     """Intervals of the loop delay ``τ ∈ [0, tau_max_s]`` in which ``ẋ = A0 x + A1 x(t − τ)`` is
-    stable: the imaginary-axis crossings (Kronecker sweep of the analysis module) cut
-    ``[0, tau_max]`` into pieces, each classified by the spectral abscissa at its midpoint.
+    stable, by the root count of :func:`ground.controller.stability.stability_verdict` (the
+    imaginary-axis crossings with their directions).
 
     Parameters
     ----------
@@ -211,23 +214,6 @@ def stable_delay_windows(A0: Array, A1: Array, tau_max_s: float) -> list[list[fl
     list of [float, float]
         Disjoint stable intervals ``[lo, hi]`` in s, increasing (adjacent pieces merged).
     """
-    from ground.controller.delay_margin import crossings_kronecker, spectral_abscissa
+    from ground.controller.stability import stability_verdict
 
-    taus = sorted({round(c.tau_s, 12) for c in crossings_kronecker(A0, A1) if c.tau_s < tau_max_s})
-    edges = [0.0, *taus, tau_max_s]
-    out: list[list[float]] = []
-    for lo, hi in itertools.pairwise(edges):
-        if hi - lo <= 0.0:
-            continue
-        if spectral_abscissa(A0, A1, 0.5 * (lo + hi)) < 0.0:
-            if out and abs(out[-1][1] - lo) < 1e-12:
-                out[-1][1] = hi
-            else:
-                out.append([lo, hi])
-    return out
-
-
-def _non_cyclic_states(A: Array, C: Array, L: Array) -> list[int]:
-    """Indices of states that are not cyclic (column of A, C and L all zero)."""
-    cyc = [j for j in range(A.shape[0]) if not (A[:, j].any() or C[:, j].any() or L[:, j].any())]
-    return [j for j in range(A.shape[0]) if j not in cyc]
+    return stability_verdict(A0, A1, 0.0, window_max_s=tau_max_s).windows_s

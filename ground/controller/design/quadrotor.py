@@ -326,8 +326,11 @@ class QuadrotorDesign:
             Number of rightmost roots reported.
         """
         K = np.asarray(K, dtype=float)
+        from ground.controller.stability import stability_verdict
+
         m = self.loop.margin(K)
-        stable = bool(tau_s < m.margin_s)
+        # The spectrum at tau_s decides, not tau_s < margin (a loop may be stable past a window).
+        stable = stability_verdict(self.loop.A, self.loop.B @ K, tau_s, self.loop.C).stable
         roots = self.loop.rightmost_roots(K, tau_s, n_roots)
         poles = np.linalg.eigvals(self.loop.A + self.loop.B @ K)
         poles = poles[np.lexsort((-poles.imag, -poles.real))]

@@ -70,6 +70,7 @@ def design(
     )
     from ground.controller.design.quadrotor import QuadrotorDesign, SearchSettings
     from ground.controller.runtime import realize_delay_rational
+    from ground.controller.stability import stability_verdict
     from plants.registry import get_plant
 
     data = load_design_data("quadrotor")
@@ -106,10 +107,13 @@ def design(
     off = H.copy()
     off[:, [0, 1], [0, 1]] = 0.0
     an = qd.analyze(K, tau1 + tau2)
+    verdict = stability_verdict(lm.A, lm.B @ K @ L, tau1 + tau2, lm.C)
     achieved = {
         "J": an["J_d"],
         "delay_margin_s": an["delay_margin_s"],
         "delay_margin_spectral_s": an["delay_margin_spectral_s"],
+        "stable_at_design_delay": verdict.stable,
+        "stability": verdict.to_json(),
         "decoupling_offdiag_rel": float(np.abs(off).max() / np.abs(hd).max()),
         "decoupling_diag_abs_err": float(np.abs(H[:, [0, 1], [0, 1]] - hd).max()),
         "coefficient_rel_error": float(np.abs(Gw - Gf).max() / np.abs(Gf).max()),

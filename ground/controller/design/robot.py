@@ -106,6 +106,7 @@ def design(
     )
     from ground.controller.delay_loop import DelayedStateFeedback
     from ground.controller.metaheuristic import contracting_random_search
+    from ground.controller.stability import stability_verdict
     from plants.registry import get_plant
 
     data = load_design_data("robot")
@@ -174,6 +175,7 @@ def design(
     h1 = _diag_norm(loop, K, tau, 0)
     h2 = _diag_norm(loop, K, tau, 1)
     margin = loop.margin(K)
+    verdict = stability_verdict(lm.A, lm.B @ K @ lm.L, tau, lm.C)
     hx0 = state_response(plant, K, dz.evaluate([0.0]), [0.0])[0].real
     achieved = {
         "J": float(max(h1, h2)),
@@ -183,6 +185,8 @@ def design(
         "xi_offdiag_max": xi_offdiag,
         "delay_margin_s": float(margin.kronecker_s),
         "delay_margin_spectral_s": float(margin.spectral_s),
+        "stable_at_design_delay": verdict.stable,
+        "stability": verdict.to_json(),
         "decoupling_offdiag_rel": float(np.abs(off).max() / np.abs(hd).max()),
         "decoupling_diag_abs_err": float(np.abs(H[:, range(p), range(p)] - hd).max()),
         "allotment_q1_q3_dc": [float(hx0[0, 1]), float(hx0[2, 1])],
