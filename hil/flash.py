@@ -1,6 +1,7 @@
 """Write a firmware image to an Arduino board through its serial bootloader, with avrdude.
 
-The board table lives in ``hil/data/boards.toml``. This module builds the exact avrdude command
+The board table lives in ``hil/data/boards.toml``. This module checks the image against the
+board before anything is sent (:func:`hil.image.check_image`), builds the exact avrdude command
 (so ``--dry-run`` can show it), runs it, and turns avrdude's failure messages into plain words:
 a user at the bench should learn *what to do*, not just that "stk500_recv(): programmer is not
 responding".
@@ -13,6 +14,8 @@ import subprocess
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+
+from hil.image import ImageError, check_image
 
 __all__ = ["BOARDS", "Board", "FlashError", "FlashResult", "avrdude_command", "explain", "flash"]
 
@@ -287,14 +290,18 @@ def flash(
     Raises
     ------
     FlashError
-        If the image is missing, avrdude is not installed, does not finish within
+        If the image does not pass :func:`hil.image.check_image` for the board (missing, not
+        Intel HEX, bad checksum, too large, built for another MCU), avrdude is not installed,
+        does not finish within
         ``timeout_s``, fails, or finishes without verifying the flash.
     KeyError
         Unknown board.
     """
     image = Path(image)
-    if not image.is_file():
-        raise FlashError(f"image {image} does not exist", "", [])
+    try:
+        check_image(image, BOARDS[board])
+    except ImageError as exc:
+        raise FlashError(str(exc), "", []) from None
     if shutil.which(avrdude) is None:
         raise FlashError(
             f"{avrdude!r} not found; install it (Debian: apt-get install avrdude, or `make setup`)",

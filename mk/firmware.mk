@@ -36,8 +36,12 @@ $(FW_BUILD)/$(1)-$(2)$(3).elf: $(FW_APP_DEPS) $(FW_APP_HDRS) $(FW_CORE_SRCS) $(F
     firmware/avr/bsp_avr.c $(CORE_AVR_PORT_HDR) $(FW_BUILD)/$(2)/wnc_app_config.h $(MAVLINK_STAMP) | apt
 	avr-gcc -mmcu=$(fw_mcu_$(1)) $(FW_AVR_CFLAGS) -I$(FW_BUILD)/$(2) -DWNC_APP_HIL=$(4) \
 	  $(FW_APP_SRCS) firmware/avr/bsp_avr.c $(FW_CORE_SRCS) $(FW_AVR_LDFLAGS) -o $$@
-$(FW_BUILD)/$(1)-$(2)$(3).hex: $(FW_BUILD)/$(1)-$(2)$(3).elf
+# The image's sidecar (<stem>.image.json: MCU, board, plant, config hash, size) is what
+# `wnc flash` checks the board against (hil/image.py).
+$(FW_BUILD)/$(1)-$(2)$(3).hex: $(FW_BUILD)/$(1)-$(2)$(3).elf hil/image.py
 	avr-objcopy -O ihex -R .eeprom $$< $$@
+	$(VPY) -m hil.image $$@ --board $(1) --mcu $(fw_mcu_$(1)) --plant $(2) \
+	  --config firmware/config/$(2).toml $(if $(3),--hil)
 FW_AVR_IMAGES += $(FW_BUILD)/$(1)-$(2)$(3).hex
 endef
 

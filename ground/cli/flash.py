@@ -8,36 +8,78 @@ from typing import Annotated
 
 import typer
 
+from ground.cli import validate
+from ground.cli.errors import fail
+from ground.cli.output import echo_json
+
+#: Bootloader baud rates avrdude is accepted to use (bit/s): the standard rates of the boards'
+#: serial bootloaders (optiboot 115200, older Uno/Nano 57600, stk500v2 115200).
+BAUD_MIN, BAUD_MAX = 1200, 2_000_000
+
 
 def flash(
     image: Annotated[
-        Path, typer.Argument(help="Intel HEX image to write (e.g. build/firmware/uno/wnc.hex).")
+        Path,
+        typer.Argument(help="Intel HEX image to write (e.g. build/firmware/uno-quadrotor.hex)."),
     ],
     board: Annotated[str, typer.Option(help="Board type: uno or mega2560.")] = "uno",
     port: Annotated[str, typer.Option(help="Serial port of the board, e.g. /dev/ttyUSB0.")] = "",
-    baud: Annotated[int | None, typer.Option(help="Override the bootloader baud rate.")] = None,
+    baud: Annotated[
+        int | None,
+        typer.Option(help=f"Override the bootloader baud rate ({BAUD_MIN}..{BAUD_MAX} bit/s)."),
+    ] = None,
     avrdude: Annotated[str, typer.Option(help="avrdude executable.")] = "avrdude",
     dry_run: Annotated[
-        bool, typer.Option("--dry-run", help="Print the command, do not run it.")
+        bool,
+        typer.Option("--dry-run", help="Check the image and print the command; do not run it."),
+    ] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the image check and the command as JSON.")
     ] = False,
 ) -> None:
-    """Write IMAGE to the board's flash through its serial bootloader and verify it."""
+    """Write IMAGE to the board's flash through its serial bootloader and verify it.
+
+    Before anything is sent (also with --dry-run) the image is checked against the board:
+    Intel HEX with valid checksums (an ELF is refused), it fits the flash below the boot
+    section (hil/data/boards.toml), and its build sidecar (IMAGE stem + .image.json, written by
+    make firmware) names the board's MCU.
+    """
     from hil.flash import BOARDS, FlashError, avrdude_command
     from hil.flash import flash as do_flash
+    from hil.image import ImageError, check_image
 
-    if board not in BOARDS:
-        raise typer.BadParameter(f"unknown board {board!r}; known: {', '.join(sorted(BOARDS))}")
+    validate.choice("--board", board, sorted(BOARDS))
     if not port:
-        raise typer.BadParameter("--port is required (e.g. /dev/ttyUSB0 or /dev/ttyACM0)")
+        raise fail("--port is required (e.g. /dev/ttyUSB0 or /dev/ttyACM0)")
+    validate.int_range("--baud", baud, BAUD_MIN, BAUD_MAX)
+    try:
+        info = check_image(image, BOARDS[board])
+    except ImageError as exc:
+        raise fail(str(exc)) from None
+    if info.sidecar is None:
+        typer.echo(
+            f"warning: {image} has no build sidecar ({image.stem}.image.json): its MCU is not "
+            "checked",
+            err=True,
+        )
+    command = avrdude_command(board, port, image, avrdude=avrdude, baud=baud)
     if dry_run:
-        typer.echo(shlex.join(avrdude_command(board, port, image, avrdude=avrdude, baud=baud)))
+        if as_json:
+            echo_json({"board": board, "command": command, "dry_run": True, **info.to_json()})
+        else:
+            typer.echo(shlex.join(command))
         return
     typer.echo(f"flashing {image} to {BOARDS[board].description} on {port} ...", err=True)
     try:
         result = do_flash(board, port, image, avrdude=avrdude, baud=baud)
     except FlashError as err:
-        typer.echo(f"error: {err}", err=True)
-        if err.log:
-            typer.echo("--- avrdude output ---\n" + err.log.rstrip(), err=True)
-        raise typer.Exit(1) from None
+        # One line: the explanation and avrdude's last word (its whole output is long).
+        last = next((ln.strip() for ln in reversed(err.log.splitlines()) if ln.strip()), "")
+        raise fail(str(err) + (f" (avrdude: {last})" if last else ""), 1) from None
+    if as_json:
+        echo_json(
+            {"board": board, "command": command, "dry_run": False,
+             "bytes_written": result.bytes_written, **info.to_json()}
+        )  # fmt: skip
+        return
     typer.echo(f"ok: {result.bytes_written} bytes written and verified")

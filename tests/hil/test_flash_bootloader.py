@@ -80,12 +80,13 @@ def test_flash_the_wnc_firmware_then_it_transmits_its_frames(tmp_path: Path) -> 
 
 
 def test_cli_dry_run_prints_the_exact_command() -> None:
+    mega = ROOT / "build" / "firmware" / "mega2560-quadrotor.hex"  # checked before it is shown
     out = subprocess.run(
         [str(Path(sys.executable).with_name("wnc")), "flash", "--board", "mega2560",
-         "--port", "/dev/ttyACM0", "fw.hex", "--dry-run"],
+         "--port", "/dev/ttyACM0", str(mega), "--dry-run"],
         capture_output=True, text=True, check=True,
     ).stdout.strip()  # fmt: skip
-    assert out == "avrdude -p m2560 -c wiring -P /dev/ttyACM0 -b 115200 -D -U flash:w:fw.hex:i"
+    assert out == f"avrdude -p m2560 -c wiring -P /dev/ttyACM0 -b 115200 -D -U flash:w:{mega}:i"
     assert avrdude_command("uno", "/dev/ttyUSB0", Path("a.hex"))[1:7] == [
         "-p", "m328p", "-c", "arduino", "-P", "/dev/ttyUSB0",
     ]  # fmt: skip

@@ -1,0 +1,274 @@
+"""Firmware images: the build sidecar and the image ↔ board check made before anything is written.
+
+``make firmware`` writes next to each ``build/firmware/<board>-<plant>[-hil].hex`` a sidecar
+``<same stem>.image.json`` (:func:`write_sidecar`, ``python -m hil.image``)::
+
+    {"format": "wnc-image", "version": 1, "board": "uno", "mcu": "atmega328p",
+     "plant": "quadrotor", "hil": false, "config": "firmware/config/quadrotor.toml",
+     "config_sha256": "...", "hex_sha256": "...", "size_bytes": 13778}
+
+:func:`check_image` refuses, with one sentence each, an image that is missing, a folder, an
+ELF file, not Intel HEX, a HEX file with a bad record or checksum (parsed by the ``intelhex``
+package), an image that does not fit the board's application flash (``bootloader_start`` of
+``hil/data/boards.toml``: the flash below the boot section), and an image whose sidecar names
+another MCU or does not describe this file (its SHA-256 differs: a stale sidecar). An image
+without a sidecar (built by hand) is checked for everything but the MCU, which is reported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "SIDECAR_SUFFIX",
+    "ImageError",
+    "ImageInfo",
+    "check_image",
+    "read_sidecar",
+    "sidecar_path",
+    "write_sidecar",
+]
+
+SIDECAR_SUFFIX = ".image.json"
+FORMAT = "wnc-image"
+VERSION = 1
+_ELF_MAGIC = b"\x7fELF"
+
+
+class ImageError(ValueError):
+    """The image cannot be written to the board; ``str(err)`` says why in one sentence."""
+
+
+@dataclass(frozen=True)
+class ImageInfo:
+    """An image that passed :func:`check_image`.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The Intel HEX file.
+    size_bytes : int
+        Bytes of data in the image.
+    end_address : int
+        One past the highest byte address written.
+    sidecar : dict or None
+        The build sidecar, if there is one.
+    """
+
+    path: Path
+    size_bytes: int
+    end_address: int
+    sidecar: dict[str, Any] | None
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain-JSON summary (what a HIL output records about the image).
+
+        Returns
+        -------
+        dict
+        """
+        return {
+            "image": str(self.path),
+            "size_bytes": self.size_bytes,
+            "end_address": self.end_address,
+            "sidecar": self.sidecar,
+        }
+
+
+def sidecar_path(image: Path | str) -> Path:
+    """``build/firmware/uno-quadrotor.hex`` → ``build/firmware/uno-quadrotor.image.json``.
+
+    Parameters
+    ----------
+    image : path-like
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    p = Path(image)
+    return p.with_name(p.stem + SIDECAR_SUFFIX)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _parse_hex(path: Path) -> tuple[int, int]:
+    """(data bytes, end address) of an Intel HEX file; :class:`ImageError` if it is not one."""
+    from intelhex import IntelHex, IntelHexError
+
+    head = path.read_bytes()[:4]
+    if head == _ELF_MAGIC:
+        raise ImageError(
+            f"{path} is an ELF file, not Intel HEX: flash the .hex next to it "
+            "(make firmware writes both)"
+        )
+    if not head.lstrip().startswith(b":"):
+        raise ImageError(f"{path} is not an Intel HEX file (it does not start with ':')")
+    ih = IntelHex()
+    try:
+        ih.loadhex(str(path))
+    except (IntelHexError, ValueError, UnicodeDecodeError) as exc:
+        raise ImageError(f"{path} is not a valid Intel HEX file: {exc}") from None
+    if len(ih) == 0:
+        raise ImageError(f"{path} holds no data")
+    return len(ih), int(ih.maxaddr()) + 1
+
+
+def write_sidecar(
+    image: Path | str,
+    board: str,
+    mcu: str,
+    plant: str,
+    config: Path | str,
+    hil: bool,
+) -> Path:
+    """Write the build sidecar of ``image`` (see the module docstring); returns its path.
+
+    Parameters
+    ----------
+    image : path-like
+        The Intel HEX file just built.
+    board : str
+        Board name (``uno``, ``mega2560``).
+    mcu : str
+        avr-gcc ``-mmcu`` the image was compiled for.
+    plant : str
+        Node description (plant) of the image.
+    config : path-like
+        The node description file (its SHA-256 is recorded).
+    hil : bool
+        Board-in-the-loop image (sensors and actuators over the bench link).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    image, config = Path(image), Path(config)
+    size, _end = _parse_hex(image)
+    data = {
+        "format": FORMAT,
+        "version": VERSION,
+        "board": board,
+        "mcu": mcu,
+        "plant": plant,
+        "hil": bool(hil),
+        "config": str(config),
+        "config_sha256": _sha256(config),
+        "hex_sha256": _sha256(image),
+        "size_bytes": size,
+    }
+    out = sidecar_path(image)
+    out.write_text(json.dumps(data, indent=1) + "\n")
+    return out
+
+
+def read_sidecar(image: Path | str) -> dict[str, Any] | None:
+    """The sidecar of ``image``, ``None`` if there is none; :class:`ImageError` if unreadable.
+
+    Parameters
+    ----------
+    image : path-like
+
+    Returns
+    -------
+    dict or None
+    """
+    path = sidecar_path(image)
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ImageError(f"the image sidecar {path} is not readable JSON ({exc})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise ImageError(f"{path} is not a WNC image sidecar (format {FORMAT!r})")
+    return data
+
+
+def check_image(image: Path | str, board: Any) -> ImageInfo:
+    """Check that ``image`` may be written to ``board``; nothing is sent to the board.
+
+    Parameters
+    ----------
+    image : path-like
+        Intel HEX image.
+    board : hil.flash.Board
+        Target board (its ``mcu``, ``name`` and ``bootloader_start``).
+
+    Returns
+    -------
+    ImageInfo
+
+    Raises
+    ------
+    ImageError
+        See the module docstring for each refusal.
+    """
+    path = Path(image)
+    if not path.exists():
+        raise ImageError(f"image {path} does not exist (make firmware writes build/firmware/*.hex)")
+    if not path.is_file():
+        raise ImageError(f"image {path} is a folder, not an Intel HEX file")
+    size, end = _parse_hex(path)
+    limit = int(board.bootloader_start)
+    if end > limit:
+        raise ImageError(
+            f"image {path} ends at 0x{end:x} but the {board.name}'s application flash ends at "
+            f"0x{limit:x} (the boot section follows): it does not fit this board"
+        )
+    sidecar = read_sidecar(path)
+    if sidecar is not None:
+        if sidecar.get("mcu") != board.mcu:
+            raise ImageError(
+                f"image {path} was built for {sidecar.get('mcu')} ({sidecar.get('board')}), "
+                f"not for the {board.name}'s {board.mcu}: use --board {sidecar.get('board')} "
+                f"or build/firmware/{board.name}-*.hex"
+            )
+        if sidecar.get("hex_sha256") != _sha256(path):
+            raise ImageError(
+                f"the sidecar {sidecar_path(path)} does not describe {path} (SHA-256 differs): "
+                "rebuild with make firmware"
+            )
+    return ImageInfo(path, size, end, sidecar)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m hil.image IMAGE --board B --mcu M --plant P --config F [--hil]``.
+
+    Writes the sidecar of a freshly built image (called by ``mk/firmware.mk``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+
+    Returns
+    -------
+    int
+        Exit status (0, or 1 with one ``error:`` line).
+    """
+    ap = argparse.ArgumentParser(prog="python -m hil.image", description=main.__doc__)
+    ap.add_argument("image", type=Path)
+    ap.add_argument("--board", required=True)
+    ap.add_argument("--mcu", required=True)
+    ap.add_argument("--plant", required=True)
+    ap.add_argument("--config", required=True, type=Path)
+    ap.add_argument("--hil", action="store_true")
+    a = ap.parse_args(argv)
+    try:
+        write_sidecar(a.image, a.board, a.mcu, a.plant, a.config, a.hil)
+    except (ImageError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
