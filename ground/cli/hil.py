@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import typer
+
+from ground.cli import validate
+from ground.cli.errors import fail as cli_fail
+from ground.cli.output import echo_json
 
 app = typer.Typer(
     help="Board-in-the-loop: the real firmware image in simavr or on a board.",
@@ -29,21 +31,6 @@ def _fmt(v: Any) -> str:
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_fmt(x) for x in v) + "]"
     return "-" if v is None else str(v)
-
-
-def _plain(v: Any) -> Any:
-    """Strict-JSON form: numpy scalars/arrays to Python, NaN to null, ±inf to "inf"/"-inf"."""
-    import math
-
-    if isinstance(v, dict):
-        return {str(k): _plain(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_plain(x) for x in v]
-    if hasattr(v, "tolist"):  # numpy array or scalar
-        return _plain(v.tolist())
-    if isinstance(v, float) and not math.isfinite(v):
-        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
-    return v
 
 
 @app.command("run")
@@ -95,9 +82,12 @@ def run(
     err = Console(stderr=True)
 
     def fail(msg: str, code: int = 2) -> None:
-        err.print(f"[red]error:[/] {msg}", highlight=False)
-        raise typer.Exit(code=code)
+        raise cli_fail(msg, code)
 
+    validate.finite_positive("--duration", duration, unit="s")
+    validate.finite_positive("--timeout", timeout, unit="s")
+    validate.int_range("--baud", baud, 1200, 2_000_000)
+    validate.int_range("--seed", seed, lo=0)
     realtime = _scenarios("realtime")
     if scenario != "link" and scenario not in realtime:
         fail(f"unknown scenario {scenario!r}; known: link, {', '.join(realtime)}")
@@ -251,7 +241,7 @@ def _report(result: dict[str, Any], scenario: str, as_json: bool) -> None:
 
     if as_json:
         body = result if scenario == "link" else {**result["metrics"], "table": result["table"]}
-        sys.stdout.write(json.dumps(_plain(body), allow_nan=False) + "\n")
+        echo_json(body)
     elif scenario == "link":
         table = Table(title="link check (ideal loop against the board, real time)")
         for col in ("check", "measured", "expected", "ok"):

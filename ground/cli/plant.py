@@ -10,11 +10,14 @@ arguments of its ``trim`` method. ``wnc plant options <plant>`` lists them; ``tr
 from __future__ import annotations
 
 import inspect
-import json
 import re
 from typing import Annotated, Any
 
 import typer
+
+from ground.cli import validate
+from ground.cli.errors import fail as _fail
+from ground.cli.output import echo_json
 
 app = typer.Typer(
     help="Plant library: list, trim points, linear approximants, accuracy.",
@@ -24,11 +27,6 @@ app = typer.Typer(
 _JSON_HELP = "Print one JSON object instead of tables."
 _EXTRA = {"allow_extra_args": True, "ignore_unknown_options": True}
 _PLANT_ARG_HELP = "Plant name (see `wnc plant list`)."
-
-
-def _fail(message: str, code: int = 2) -> typer.Exit:
-    typer.echo(f"error: {message}", err=True)
-    return typer.Exit(code=code)
 
 
 def _load(name: str) -> Any:
@@ -76,10 +74,8 @@ def _parse(plant: Any, args: list[str]) -> dict[str, float]:
                 raise _fail(f"option --{flag} needs a value")
             i += 1
             value = args[i]
-        try:
-            kwargs[str(options[flag]["param"])] = float(value)
-        except ValueError:
-            raise _fail(f"option --{flag} needs a number, got {value!r}") from None
+        unit = str(options[flag].get("unit") or "")
+        kwargs[str(options[flag]["param"])] = validate.numbers(f"--{flag}", value, 1, unit)[0]
         i += 1
     return kwargs
 
@@ -125,7 +121,7 @@ def list_plants(
             )
         rows.append(row)
     if json_out:
-        typer.echo(json.dumps({"plants": rows}))
+        echo_json({"plants": rows})
         return
     from rich.console import Console
     from rich.table import Table
@@ -150,7 +146,7 @@ def options(
     plant = _load(plant_name)
     opts = _options(plant)
     if json_out:
-        typer.echo(json.dumps({"plant": plant.name, "options": opts}))
+        echo_json({"plant": plant.name, "options": opts})
         return
     from rich.console import Console
     from rich.table import Table
@@ -183,7 +179,7 @@ def trim(
         "psi": list(plant.measured_names),
     }
     if json_out:
-        typer.echo(json.dumps({"plant": plant.name, **op.to_json(), "names": names}))
+        echo_json({"plant": plant.name, **op.to_json(), "names": names})
         return
     from rich.console import Console
     from rich.table import Table
@@ -213,7 +209,7 @@ def linearize(
     plant = _load(plant_name)
     lm = plant.linearize(_trim(plant, list(ctx.args)))
     if json_out:
-        typer.echo(json.dumps({"plant": plant.name, **lm.to_json()}))
+        echo_json({"plant": plant.name, **lm.to_json()})
         return
     import numpy as np
 
@@ -252,21 +248,14 @@ def accuracy(
     signal and scenario, and the pulse parameters used (the thesis gives none).
     """
     if plant_name != "crane":
-        typer.echo(
-            f"error: no §3.2.3-style accuracy experiment for plant {plant_name!r} (only 'crane')",
-            err=True,
-        )
-        raise typer.Exit(code=2)
-    try:
-        level_values = None if levels is None else [float(v) for v in levels.split(",")]
-    except ValueError:
-        typer.echo(f"error: --levels needs comma-separated numbers, got {levels!r}", err=True)
-        raise typer.Exit(code=2) from None
+        raise _fail(f"no §3.2.3-style accuracy experiment for plant {plant_name!r} (only 'crane')")
+    level_values = None if levels is None else validate.numbers("--levels", levels)
+    validate.finite_positive("--tau-max", tau_max_s, unit="s")
     from plants.crane.accuracy import accuracy_experiment
 
     result = accuracy_experiment(levels=level_values, relative=not absolute, tau_max_s=tau_max_s)
     if json_out:
-        typer.echo(json.dumps(result.to_json()))
+        echo_json(result.to_json())
         return
     from rich.console import Console
     from rich.table import Table

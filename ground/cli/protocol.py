@@ -9,6 +9,10 @@ from typing import Annotated, Any
 
 import typer
 
+from ground.cli import validate
+from ground.cli.errors import fail
+from ground.cli.output import echo_json
+
 app = typer.Typer(
     help="Transmission scheme: delays, frame codec, vectors (binding to the C core).",
     no_args_is_help=True,
@@ -26,8 +30,7 @@ def _core():
     try:
         from ground.protocol import core
     except ImportError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(code=2) from exc
+        raise fail(f"the C core binding is not built ({exc}); run `make build`", 1) from None
     return core
 
 
@@ -52,16 +55,16 @@ def delay(
         _ModeName.foh: core.Mode.FOH,
         _ModeName.zoh: core.Mode.ZOH,
     }[mode]
-    if not 0 < n_signals < 256 or not 0 < rp < 256:
-        typer.echo("error: --n-signals and --rp must be in 1..255", err=True)
-        raise typer.Exit(code=2)
+    # The core's limits (wnc_delay.h), checked here so that the user reads them, not a C code.
+    validate.int_range("--n-signals", n_signals, 1, 255)
+    validate.int_range("--rp", rp, 2, 255)
+    validate.finite_positive("--ts", ts, unit="s")
     try:
         result = core.delay(n_signals, ts, rp, mode_enum)
     except core.WncError as exc:
-        typer.echo(f"error: the core rejects n_s={n_signals}, T_s={ts}, r_p={rp}: {exc}", err=True)
-        raise typer.Exit(code=2) from exc
+        raise fail(f"the core rejects n_s={n_signals}, T_s={ts} s, r_p={rp} ({exc})") from None
     if json_out:
-        typer.echo(json.dumps(dataclasses.asdict(result)))
+        echo_json(dataclasses.asdict(result))
         return
     typer.echo(
         f"n_s={result.n_signals}, T_s={result.ts_s} s, r_p={result.rp}, mode={result.mode}: "
@@ -79,8 +82,7 @@ def decode(
     try:
         data = bytes.fromhex(hex_bytes.replace(" ", ""))
     except ValueError as exc:
-        typer.echo(f"error: not hex: {exc}", err=True)
-        raise typer.Exit(code=2) from exc
+        raise fail(f"HEX_BYTES must be hexadecimal bytes (spaces allowed): {exc}") from None
     core = _core()
     dec = core.Decoder()
     frames = dec.push(data)
@@ -89,7 +91,7 @@ def decode(
         "counters": dec.counters,
     }
     if json_out:
-        typer.echo(json.dumps(result))
+        echo_json(result)
         return
     for f in result["frames"]:
         typer.echo(" ".join(f"{k}={v}" for k, v in f.items()))
@@ -143,7 +145,7 @@ def vectors(
     }
     ok = not bad and all(rejected)
     if json_out:
-        typer.echo(json.dumps({**result, "ok": ok}))
+        echo_json({**result, "ok": ok})
     else:
         typer.echo(
             f"{result['frames']} vectors: {len(bad)} mismatched {bad}; "

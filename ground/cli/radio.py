@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import signal
 import sys
 from typing import Any
 
 import typer
+
+from ground.cli.output import echo_json
 
 app = typer.Typer(help="The 802.15.4 radio model in real time.", no_args_is_help=True)
 
@@ -137,7 +138,7 @@ def bridge(
         for end in ends:
             end.close()
     if as_json:
-        sys.stdout.write(json.dumps(report) + "\n")
+        echo_json(report)
     else:
         _print_table(report)
     if report["stop"].endswith(" closed"):

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
+
+from ground.cli import validate
+from ground.cli.errors import fail
+from ground.cli.output import echo_json
 
 app = typer.Typer(
     help="Reproduce the thesis's figures and tables.",
@@ -30,6 +33,7 @@ def fig3_3(
     The reconstruction runs in the C core (firmware/core, through the cffi binding); the numpy
     reference of ground.protocol.reference is run alongside and their largest difference printed.
     """
+    out = validate.output_dir("--out", out, "fig3.3")
     import numpy as np
 
     from ground.protocol import fig33
@@ -38,8 +42,7 @@ def fig3_3(
     try:
         from ground.protocol.core import reconstruct_c
     except ImportError as exc:
-        typer.echo(f"error: C binding not available ({exc}); run `make build`", err=True)
-        raise typer.Exit(code=2) from exc
+        raise fail(f"C binding not available ({exc}); run `make build`", 1) from None
 
     max_diff = [0.0]
 
@@ -50,7 +53,6 @@ def fig3_3(
         return c_out
 
     rows = fig33.fig33_rows(evaluator)
-    out.mkdir(parents=True, exist_ok=True)
     csv_path, png_path = out / "fig3_3.csv", out / "fig3_3.png"
     fig33.write_csv(rows, csv_path)
     fig33.write_png(rows, png_path)
@@ -73,7 +75,7 @@ def fig3_3(
         "png": str(png_path),
     }
     if json_out:
-        typer.echo(json.dumps(result))
+        echo_json(result)
         return
 
     from rich.console import Console

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import inspect
-import json
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import typer
+
+from ground.cli import validate
+from ground.cli.errors import fail
+from ground.cli.output import echo_json
+from ground.cli.progress import Progress as PlainProgress
 
 app = typer.Typer(
     help="Closed-loop co-simulation scenarios (C protocol, radio, plant, controller).",
@@ -26,6 +29,9 @@ _RADIO = typer.Option(
     "--radio",
     help="Radio parameter override KEY=VALUE, repeatable (e.g. ge_p_good_to_bad=0.05).",
 )
+_FORCE = typer.Option(
+    False, "--force", help="Write into an --out folder that holds another scenario's run."
+)
 _NOSCHEME = typer.Option(
     False, "--no-scheme", help="Baseline: plain periodic sends, ZOH at the receivers."
 )
@@ -40,21 +46,12 @@ def _fmt(v: Any) -> str:
 
 
 def _radio(items: list[str] | None) -> dict[str, float] | None:
-    if not items:
-        return None
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        try:
-            if not sep:
-                raise ValueError
-            out[key.strip()] = float(value)
-        except ValueError:
-            raise typer.BadParameter(f"--radio expects KEY=NUMBER, got {item!r}") from None
-    return out
+    return validate.key_values("--radio", items) or None
 
 
-def run_scenario(name: str, out: Path | None, as_json: bool, **kwargs: Any) -> None:
+def run_scenario(
+    name: str, out: Path | None, as_json: bool, force: bool = False, **kwargs: Any
+) -> None:
     """Run scenario ``name`` with a progress bar, then print its table or JSON.
 
     Shared by ``wnc sim`` and ``wnc hil sim`` (which passes a ``node_factory``).
@@ -67,6 +64,8 @@ def run_scenario(name: str, out: Path | None, as_json: bool, **kwargs: Any) -> N
         Output folder (default ``out/<name>``).
     as_json : bool
         Print the metrics as one JSON object instead of the table.
+    force : bool
+        Write into a folder that holds another scenario's run.
     **kwargs
         Fields of :class:`scenarios.ScenarioOptions` (seed, duration_s, node_factory, ...) and
         the scenario's own options.
@@ -82,8 +81,11 @@ def run_scenario(name: str, out: Path | None, as_json: bool, **kwargs: Any) -> N
     scenario = get_scenario(name)
     common = {f.name for f in fields(ScenarioOptions)}
     opts = {k: v for k, v in kwargs.items() if k in common}
+    duration = opts.get("duration_s")
     extra = {k: v for k, v in kwargs.items() if k not in common}
-    out_dir = out if out is not None else Path("out") / name
+    out_dir = validate.output_dir(
+        "--out", out if out is not None else Path("out") / name, name, force
+    )
     console = Console(stderr=True)
     try:
         with Progress(
@@ -97,15 +99,25 @@ def run_scenario(name: str, out: Path | None, as_json: bool, **kwargs: Any) -> N
         ) as bar:
             task = bar.add_task(name, total=None)
 
+            # On a terminal the rich bar; piped, a plain line every few seconds (to a log).
+            plain = (
+                None
+                if console.is_terminal
+                else PlainProgress(f"sim {name}", total=duration, unit="s")
+            )
+
             def progress(t: float) -> None:
                 bar.update(task, completed=max(t, 0.0))
+                if plain is not None and not as_json:
+                    plain.update(max(t, 0.0))
 
             result = scenario(out_dir, ScenarioOptions(progress=progress, **opts), **extra)
-    except (ValueError, ImportError, OSError, RuntimeError) as exc:
-        console.print(f"[red]error:[/] {exc}")
-        raise typer.Exit(code=2) from None
+    except ValueError as exc:
+        raise fail(str(exc)) from None
+    except (ImportError, OSError, RuntimeError) as exc:
+        raise fail(str(exc), 1) from None
     if as_json:
-        sys.stdout.write(json.dumps({**result.metrics, "out_dir": result.out_dir}) + "\n")
+        echo_json({**result.metrics, "out_dir": result.out_dir})
         return
     table = Table(title=f"{name} (thesis {result.metrics['thesis']})")
     for col in ("metric", "ours", "thesis"):
@@ -133,6 +145,7 @@ def _command(scenario: Any) -> Callable[..., None]:
         P("duration", P.KEYWORD_ONLY, default=_DUR, annotation=float),
         P("as_json", P.KEYWORD_ONLY, default=_JSON, annotation=bool),
         P("no_scheme", P.KEYWORD_ONLY, default=_NOSCHEME, annotation=bool),
+        P("force", P.KEYWORD_ONLY, default=_FORCE, annotation=bool),
     ]
     for extra in scenario.extras:
         params.append(P(extra.name, P.KEYWORD_ONLY, default=_option(extra), annotation=extra.kind))
@@ -141,11 +154,15 @@ def _command(scenario: Any) -> Callable[..., None]:
         params.append(P("radio", P.KEYWORD_ONLY, default=_RADIO, annotation=list[str]))
 
     def command(**kw: Any) -> None:
+        validate.int_range("--seed", kw["seed"], lo=0)
+        validate.finite_positive("--duration", kw["duration"], unit="s")
         for extra in scenario.extras:
             value = kw[extra.name]
+            if isinstance(value, float):
+                validate.finite("--" + extra.name.replace("_", "-"), value)
             msg = extra.check(value) if extra.check is not None and value is not None else None
             if msg:
-                raise typer.BadParameter(msg)
+                raise fail(msg)
         options: dict[str, Any] = {
             "seed": kw["seed"],
             "duration_s": kw["duration"],
@@ -153,9 +170,9 @@ def _command(scenario: Any) -> Callable[..., None]:
             **{e.name: kw[e.name] for e in scenario.extras},
         }
         if scenario.radio_options:
-            options["distance_m"] = kw["distance"]
+            options["distance_m"] = validate.finite_positive("--distance", kw["distance"], "m")
             options["radio"] = _radio(kw["radio"])
-        run_scenario(scenario.name, kw["out"], kw["as_json"], **options)
+        run_scenario(scenario.name, kw["out"], kw["as_json"], kw["force"], **options)
 
     command.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
     command.__annotations__ = {p.name: p.annotation for p in params}

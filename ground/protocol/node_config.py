@@ -11,16 +11,19 @@ Run ``python -m ground.protocol.node_config header|dbc CONFIG.toml OUT`` to gene
 from __future__ import annotations
 
 import argparse
+import math
 import struct
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = [
+    "ADC_CHANNELS",
     "BENCH_ACTUATOR_BASE_ID",
     "BENCH_SENSOR_BASE_ID",
     "BENCH_STATUS_ID",
     "CONFIG_DIR",
+    "SCHEMA",
     "Command",
     "Measured",
     "NodeConfig",
@@ -152,6 +155,104 @@ class NodeConfig:
         return (len(self.commands) + 1) * self.slot_s
 
 
+#: PIC32MK1024MCM100 analog inputs with an ADCDATAn register (tests/firmware/data/
+#: pic32mk1024mcm100_dfp.txt, "adc_data"): 0–27, 33–41, 45–53. A channel in a hole (28–32,
+#: 42–44) reads address space without a register and returns 0 silently; AVR boards use 0–15.
+ADC_CHANNELS = frozenset([*range(0, 28), *range(33, 42), *range(45, 54)])
+#: PWM outputs a node may name (the boards' output compare units; AVR Mega: 12, PIC32: 16).
+PWM_CHANNEL_MAX = 15
+
+_F = float("inf")
+#: The schema: for every table, its keys with (type, lowest, highest, lowest excluded). A key not
+#: listed is refused (a typo must not be ignored); a new key (issue 16: ``groups``) is one entry.
+SCHEMA: dict[str, dict[str, tuple[type, float, float, bool]]] = {
+    "": {"plant": (str, 0, 0, False)},
+    "link": {
+        "slot_s": (float, 0.0, 10.0, True),
+        "repeats": (int, 2, 255, False),
+        "uplink_id": (int, 0, 255, False),
+        "downlink_id": (int, 0, 255, False),
+        "guard_s": (float, 0.0, 10.0, False),
+        "safe_after_cycles": (int, 1, 1000, False),
+    },
+    "firmware": {
+        "tick_hz": (int, 1, 100_000_000, False),
+        "radio_baud": (int, 300, 10_000_000, False),
+        "bench_baud": (int, 300, 10_000_000, False),
+        "sysid": (int, 1, 255, False),
+        "compid": (int, 1, 255, False),
+    },
+    "measured": {
+        "name": (str, 0, 0, False),
+        "unit": (str, 0, 0, False),
+        "adc_channel": (int, 0, max(ADC_CHANNELS), False),
+        "scale": (float, -_F, _F, False),
+        "offset": (float, -_F, _F, False),
+    },
+    "command": {
+        "name": (str, 0, 0, False),
+        "unit": (str, 0, 0, False),
+        "pwm_channel": (int, 0, PWM_CHANNEL_MAX, False),
+        "min": (float, -_F, _F, False),
+        "max": (float, -_F, _F, False),
+        "safe": (float, -_F, _F, False),
+    },
+}
+#: Top-level tables (one) and arrays of tables (several).
+_TABLES = ("link", "firmware")
+_ARRAYS = ("measured", "command")
+
+
+def _check_table(path: Path, where: str, table: object, kind: str) -> None:
+    """Keys, types and ranges of one table against :data:`SCHEMA` (``ValueError``, one line)."""
+    if not isinstance(table, dict):
+        raise ValueError(f"{path}: {where} must be a table")
+    schema = SCHEMA[kind]
+    extra = set(table) - set(schema) - (set(_TABLES + _ARRAYS) if kind == "" else set())
+    if extra:
+        raise ValueError(
+            f"{path}: {where}: unknown key {sorted(extra)[0]!r}; known: {', '.join(schema)}"
+        )
+    for key, (typ, lo, hi, lo_open) in schema.items():
+        name = f"{where}.{key}" if where else key
+        if key not in table:
+            raise ValueError(f"{path}: missing {name}")
+        v = table[key]
+        if typ is str:
+            if not isinstance(v, str) or not v:
+                raise ValueError(f"{path}: {name} must be a non-empty string, got {v!r}")
+            continue
+        ok_type = isinstance(v, int) if typ is int else isinstance(v, int | float)
+        if isinstance(v, bool) or not ok_type:
+            raise ValueError(
+                f"{path}: {name} must be {'an integer' if typ is int else 'a number'}, got {v!r}"
+            )
+        if not (math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi):
+            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]" if math.isfinite(hi) else "finite"
+            raise ValueError(f"{path}: {name} must be in {rng}, got {v!r}")
+
+
+def _check_schema(path: Path, raw: dict) -> None:
+    _check_table(path, "", raw, "")
+    for key in _TABLES:
+        if key not in raw:
+            raise ValueError(f"{path}: missing table [{key}]")
+        _check_table(path, key, raw[key], key)
+    for key in _ARRAYS:
+        items = raw.get(key)
+        if not isinstance(items, list) or not items:
+            raise ValueError(f"{path}: needs at least one [[{key}]] table")
+        for i, item in enumerate(items):
+            _check_table(path, f"{key}[{i}]", item, key)
+            if key == "measured" and item["adc_channel"] not in ADC_CHANNELS:
+                raise ValueError(
+                    f"{path}: {key}[{i}].adc_channel {item['adc_channel']} has no ADC data "
+                    "register on the PIC32MK (valid: 0-27, 33-41, 45-53)"
+                )
+            if key == "measured" and item["scale"] == 0:
+                raise ValueError(f"{path}: {key}[{i}].scale must not be 0")
+
+
 def load_node_config(path_or_plant: str | Path) -> NodeConfig:
     """Load and check a node description (a path, or a plant name in ``firmware/config``).
 
@@ -167,7 +268,9 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
     Raises
     ------
     ValueError
-        On a missing key, T_s not a whole number of ticks divisible by r_p, r_p < 2, a command
+        On a TOML syntax error, an unknown or missing key, a value of the wrong type or outside
+        its range (:data:`SCHEMA`; an ADC channel without a PIC32 data register, a zero slot
+        or tick rate), T_s not a whole number of ticks divisible by r_p, a command
         whose range is empty (min >= max), whose safe value lies outside [min, max], or
         duplicate channels.
     FileNotFoundError
@@ -182,8 +285,12 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
     path = Path(path_or_plant)
     if not path.suffix:
         path = CONFIG_DIR / f"{path_or_plant}.toml"
-    with path.open("rb") as fh:
-        raw = tomllib.load(fh)
+    try:
+        with path.open("rb") as fh:
+            raw = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML ({exc})") from None
+    _check_schema(path, raw)
     try:
         link, fw = raw["link"], raw["firmware"]
         cfg = NodeConfig(
@@ -356,7 +463,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("config", type=Path)
     ap.add_argument("out", type=Path)
     args = ap.parse_args(argv)
-    cfg = load_node_config(args.config)
+    try:
+        cfg = load_node_config(args.config)
+    except (ValueError, OSError) as exc:
+        raise SystemExit(f"error: {exc}") from None
     args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.kind == "header":
         args.out.write_text(render_header(cfg, str(args.config)))
