@@ -241,8 +241,20 @@ def delay_block(run: LoopRun) -> tuple[dict[str, Any], dict[str, Array]]:
     return split_samples(run.delays)
 
 
-def delay_histogram(out_dir: Path, delay_arrays: dict[str, Array], signals: str) -> None:
-    """``delays.png``: the measured end-to-end delays of both links of a run.
+#: Human labels of the delay series in the plots.
+_LINK_LABELS = {
+    "uplink_end_to_end_s": "uplink (plant → ground), end-to-end",
+    "downlink_end_to_end_s": "downlink (ground → plant), end-to-end",
+}
+
+
+def delay_histogram(
+    out_dir: Path,
+    delay_arrays: dict[str, Array],
+    signals: str,
+    nominal_s: tuple[float, float] | None = None,
+) -> None:
+    """``delays.png``: the measured end-to-end delays of both links of a run, over the cycles.
 
     Parameters
     ----------
@@ -252,13 +264,21 @@ def delay_histogram(out_dir: Path, delay_arrays: dict[str, Array], signals: str)
         Delay samples of :func:`delay_block` (the ``*end_to_end_s`` ones are drawn).
     signals : str
         What the two links carry, for the title (``"uplink psi, downlink commands"``).
+    nominal_s : (float, float), optional
+        Nominal delays τ of the uplink and the downlink, drawn as lines.
     """
-    from emulator.cosim.plots import delay_histogram_png
+    from emulator.cosim.plots import delay_series_png
 
-    delay_histogram_png(
-        {k: v for k, v in delay_arrays.items() if k.endswith("end_to_end_s")},
-        out_dir / "delays.png",
-        f"Measured end-to-end delays ({signals})",
+    series = {}
+    for k, v in delay_arrays.items():
+        if k.endswith("end_to_end_s"):  # keys "delay_uplink_end_to_end_s", ...
+            link = next((key for key in _LINK_LABELS if k.endswith(key)), k)
+            series[_LINK_LABELS.get(link, k)] = v
+    nominal = None
+    if nominal_s is not None:
+        nominal = dict(zip(_LINK_LABELS.values(), nominal_s, strict=True))
+    delay_series_png(
+        series, out_dir / "delays.png", f"Measured end-to-end delays ({signals})", nominal
     )
 
 

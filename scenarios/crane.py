@@ -182,7 +182,9 @@ def crane_steps(
         for name, title, yl, i in flabels:
             figs.append(Figure(name, title, yl, [Curve(t, forces[:, i], nl)]))
         write_figures(figs, out_dir)
-        delay_histogram(out_dir, delay_arrays, "uplink psi, downlink commands")
+        delay_histogram(
+            out_dir, delay_arrays, "uplink psi, downlink commands", (loop.tau_psi_s, loop.tau_u_s)
+        )
         arrays = {
             "t": res.t,
             "x": res.x,

@@ -160,7 +160,9 @@ def quadrotor_climb(
     if opts.write:
         out_dir.mkdir(parents=True, exist_ok=True)
         _quadrotor_figures(out_dir, res, x_lin, run)
-        delay_histogram(out_dir, delay_arrays, "uplink psi, downlink commands")
+        delay_histogram(
+            out_dir, delay_arrays, "uplink psi, downlink commands", (loop.tau_psi_s, loop.tau_u_s)
+        )
         arrays = {
             "t": res.t,
             "x": res.x,

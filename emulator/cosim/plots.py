@@ -15,7 +15,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Curve", "Figure", "contour_png", "delay_histogram_png", "write_figures"]
+__all__ = [
+    "Curve",
+    "Figure",
+    "contour_png",
+    "delay_histogram_png",
+    "delay_series_png",
+    "write_figures",
+]
 
 Array = NDArray[np.float64]
 
@@ -139,6 +146,67 @@ def delay_histogram_png(
     ax.set_ylabel("count")
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def delay_series_png(
+    delays: Mapping[str, Sequence[float] | NDArray[Any]],
+    path: Path,
+    title: str,
+    nominal_s: Mapping[str, float] | None = None,
+) -> Path:
+    """Measured delays as a time series, one panel per link: samples, min–max band, nominal τ.
+
+    A histogram of constant delays is a single bar (issue 15: invisible next to a spread
+    series); the series shows that the delay stays constant and where it sits.
+
+    Parameters
+    ----------
+    delays : dict of str to sequence of float
+        Link label (human, e.g. ``"uplink (sensors → ground)"``) → delays in s, in the order
+        they were measured (plotted in ms over the cycle number); empty series are left out.
+    path : Path
+        PNG file to write.
+    title : str
+        Figure title.
+    nominal_s : dict of str to float, optional
+        Nominal delay τ of a link (same keys), drawn as a dashed line.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    plt = _pyplot()
+    series = {k: 1e3 * np.asarray(v, dtype=float) for k, v in delays.items() if len(v)}
+    fig, axes = plt.subplots(
+        max(len(series), 1), 1, figsize=(6.4, 1.2 + 1.9 * max(len(series), 1)), dpi=100,
+        squeeze=False,
+    )  # fmt: skip
+    for ax, (label, ms) in zip(axes[:, 0], series.items(), strict=False):
+        n = np.arange(ms.size)
+        lo, hi = float(ms.min()), float(ms.max())
+        spread_us = 1e3 * (hi - lo)
+        spread = f"{spread_us:.3g} µs" if spread_us >= 1e-3 else "constant"
+        ax.axhspan(lo, hi, color="C0", alpha=0.2, label=f"min–max ({spread})")
+        ax.plot(n, ms, ".", ms=2, color="C0", label=f"measured (n = {ms.size})")
+        nominal = (nominal_s or {}).get(label)
+        if nominal is not None:
+            ax.axhline(
+                1e3 * nominal, ls="--", color="k", lw=1, label=f"nominal τ = {1e3 * nominal:.4g} ms"
+            )
+        pad = max(0.05 * (hi - lo), 0.5)
+        low = min(lo, 1e3 * nominal) if nominal is not None else lo
+        high = max(hi, 1e3 * nominal) if nominal is not None else hi
+        ax.set_ylim(low - pad, high + pad)
+        ax.set_ylabel("delay [ms]")
+        ax.set_title(label, fontsize=9)
+        ax.legend(fontsize=7, loc="best")
+    axes[-1, 0].set_xlabel("cycle")
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
