@@ -67,6 +67,21 @@ def _parse(plant: Any, args: list[str]) -> dict[str, float]:
         if not token.startswith("--"):
             raise _fail(f"unexpected argument {token!r}; options of {plant.name}: {known}")
         flag, sep, value = token[2:].partition("=")
+        if flag == "trim" and "trim" not in options:
+            # `--trim V1,V2,...`: the values in the order of the options (quadrotor: VX,VZ).
+            if not sep:
+                if i + 1 >= len(args):
+                    raise _fail("option --trim needs a value")
+                i += 1
+                value = args[i]
+            labels = ",".join(f.upper() for f in options)
+            values = validate.numbers(f"--trim {labels}", value)
+            if len(values) > len(options):
+                raise _fail(f"--trim takes at most {len(options)} values ({labels}), got {value!r}")
+            for spec, v in zip(options.values(), values, strict=False):
+                kwargs[str(spec["param"])] = v
+            i += 1
+            continue
         if flag not in options:
             raise _fail(f"unknown option --{flag} for {plant.name}; options: {known}")
         if not sep:
@@ -165,7 +180,9 @@ def trim(
     plant_name: Annotated[str, typer.Argument(metavar="PLANT", help=_PLANT_ARG_HELP)],
     json_out: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
 ) -> None:
-    """Operating (trim) point of PLANT; plant options follow, e.g. `--vx 2.5 --vz 1.5`.
+    """Operating (trim) point of PLANT; options follow: `--trim 2.5,1.5` or `--vx 2.5 --vz 1.5`.
+
+    `--trim` takes the values in the order of `wnc plant options PLANT` (quadrotor: VX,VZ).
 
     JSON: arrays `x`, `u`, `xi`, `y`, `psi` (SI units), `label`, `options`, `plant`, `names`.
     """

@@ -181,3 +181,17 @@ def test_debug_shows_the_traceback_of_an_unexpected_error(monkeypatch) -> None:
     assert r.exit_code == 1 and r.stderr.startswith("error: boom (RuntimeError;")
     r = CliRunner().invoke(app, ["--debug", "plant", "options", "crane"])
     assert isinstance(r.exception, RuntimeError)
+
+
+def test_one_trim_grammar(strict_json) -> None:
+    """`--trim VX,VZ` in plant trim, design and analyze; the named forms stay accepted."""
+    runner = CliRunner()
+    a = strict_json(
+        runner.invoke(app, ["plant", "trim", "quadrotor", "--trim", "2.5,1.5", "--json"]).stdout
+    )
+    b = strict_json(
+        runner.invoke(
+            app, ["plant", "trim", "quadrotor", "--vx", "2.5", "--vz", "1.5", "--json"]
+        ).stdout
+    )
+    assert a["x"] == b["x"] and a["y"] == [2.5, 1.5]
