@@ -115,7 +115,26 @@ class WncGroup(TyperGroup):
         standalone_mode: bool = True,
         **extra: Any,
     ) -> Any:
-        """Run the command line; see the class docstring for the error handling."""
+        """Run the command line; see the class docstring for the error handling.
+
+        Parameters
+        ----------
+        args : sequence of str, optional
+            Arguments (default ``sys.argv[1:]``).
+        prog_name : str, optional
+            Program name shown in usage messages.
+        complete_var : str, optional
+            Environment variable of the shell completion.
+        standalone_mode : bool
+            Exit the process with the status (``True``) or return it.
+        **extra
+            Passed on to click's ``make_context``.
+
+        Returns
+        -------
+        int
+            The exit status, when ``standalone_mode`` is false.
+        """
         argv = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in argv
         argv = [a for a in argv if a != "--debug"]
