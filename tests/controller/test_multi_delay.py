@@ -96,7 +96,7 @@ def test_cli_region_and_errors(tmp_path) -> None:
         (["analyze", "margin", "--A0", "0,1", "--A1", "-1"], "square"),
         (["analyze", "margin", "--A0", "0", "--A1", "x"], "cannot parse"),
         (["analyze", "margin", "--A0", "0", "--A1", "-1", "--ray", "-1"], "--ray"),
-        ([*args, "--tau1", "1:0:4"], "increasing"),
+        ([*args, "--tau1", "1:0:4"], "MIN <= MAX"),
     ]
     for argv, needle in bad:
         res = runner.invoke(app, argv)
