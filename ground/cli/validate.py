@@ -195,17 +195,18 @@ def numbers(name: str, text: str, count: int | None = None, unit: str = "") -> l
     [0.01, 0.02]
     """
     u = f" in {unit}" if unit else ""
-    what = (
-        f"{count} comma-separated finite numbers{u}"
-        if count
-        else f"comma-separated finite numbers{u}"
-    )
+    if count == 1:
+        what = f"needs a number (finite{', in ' + unit if unit else ''})"
+    elif count:
+        what = f"must be {count} comma-separated finite numbers{u}"
+    else:
+        what = f"must be comma-separated finite numbers{u}"
     try:
         values = [float(v) for v in str(text).split(",")]
     except ValueError:
-        raise fail(f"{name} must be {what}, got {text!r}") from None
+        raise fail(f"{name} {what}, got {text!r}") from None
     if (count is not None and len(values) != count) or not all(math.isfinite(v) for v in values):
-        raise fail(f"{name} must be {what}, got {text!r}")
+        raise fail(f"{name} {what}, got {text!r}")
     return values
 
 

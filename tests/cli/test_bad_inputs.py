@@ -82,8 +82,8 @@ CASES: list[tuple[str, int, str]] = [
     ("analyze region --A0 1 --A1 1 --A2 1 --tau1 0:1:x", 2, "--tau1 must be MIN:MAX:N"),
     ("analyze region --A0 1 --A1 1 --A2 1 --plot {tmp}", 2, "--plot"),
     # plant
-    ("plant trim quadrotor --vx nan", 2, "--vx must be 1 comma-separated finite numbers in m/s"),
-    ("plant trim quadrotor --vx abc", 2, "--vx must be"),
+    ("plant trim quadrotor --vx nan", 2, "--vx needs a number (finite, in m/s), got 'nan'"),
+    ("plant trim quadrotor --vx abc", 2, "--vx needs a number"),
     ("plant trim nope", 2, "nope"),
     ("plant trim quadrotor --bogus 1", 2, "unknown option --bogus"),
     ("plant accuracy robot", 2, "only 'crane'"),
