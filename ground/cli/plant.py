@@ -10,11 +10,14 @@ arguments of its ``trim`` method. ``wnc plant options <plant>`` lists them; ``tr
 from __future__ import annotations
 
 import inspect
-import json
 import re
 from typing import Annotated, Any
 
 import typer
+
+from ground.cli import validate
+from ground.cli.errors import fail as _fail
+from ground.cli.output import echo_json
 
 app = typer.Typer(
     help="Plant library: list, trim points, linear approximants, accuracy.",
@@ -24,11 +27,6 @@ app = typer.Typer(
 _JSON_HELP = "Print one JSON object instead of tables."
 _EXTRA = {"allow_extra_args": True, "ignore_unknown_options": True}
 _PLANT_ARG_HELP = "Plant name (see `wnc plant list`)."
-
-
-def _fail(message: str, code: int = 2) -> typer.Exit:
-    typer.echo(f"error: {message}", err=True)
-    return typer.Exit(code=code)
 
 
 def _load(name: str) -> Any:
@@ -69,6 +67,21 @@ def _parse(plant: Any, args: list[str]) -> dict[str, float]:
         if not token.startswith("--"):
             raise _fail(f"unexpected argument {token!r}; options of {plant.name}: {known}")
         flag, sep, value = token[2:].partition("=")
+        if flag == "trim" and "trim" not in options:
+            # `--trim V1,V2,...`: the values in the order of the options (quadrotor: VX,VZ).
+            if not sep:
+                if i + 1 >= len(args):
+                    raise _fail("option --trim needs a value")
+                i += 1
+                value = args[i]
+            labels = ",".join(f.upper() for f in options)
+            values = validate.numbers(f"--trim {labels}", value)
+            if len(values) > len(options):
+                raise _fail(f"--trim takes at most {len(options)} values ({labels}), got {value!r}")
+            for spec, v in zip(options.values(), values, strict=False):
+                kwargs[str(spec["param"])] = v
+            i += 1
+            continue
         if flag not in options:
             raise _fail(f"unknown option --{flag} for {plant.name}; options: {known}")
         if not sep:
@@ -76,10 +89,8 @@ def _parse(plant: Any, args: list[str]) -> dict[str, float]:
                 raise _fail(f"option --{flag} needs a value")
             i += 1
             value = args[i]
-        try:
-            kwargs[str(options[flag]["param"])] = float(value)
-        except ValueError:
-            raise _fail(f"option --{flag} needs a number, got {value!r}") from None
+        unit = str(options[flag].get("unit") or "")
+        kwargs[str(options[flag]["param"])] = validate.numbers(f"--{flag}", value, 1, unit)[0]
         i += 1
     return kwargs
 
@@ -125,7 +136,7 @@ def list_plants(
             )
         rows.append(row)
     if json_out:
-        typer.echo(json.dumps({"plants": rows}))
+        echo_json({"plants": rows})
         return
     from rich.console import Console
     from rich.table import Table
@@ -150,7 +161,7 @@ def options(
     plant = _load(plant_name)
     opts = _options(plant)
     if json_out:
-        typer.echo(json.dumps({"plant": plant.name, "options": opts}))
+        echo_json({"plant": plant.name, "options": opts})
         return
     from rich.console import Console
     from rich.table import Table
@@ -169,7 +180,9 @@ def trim(
     plant_name: Annotated[str, typer.Argument(metavar="PLANT", help=_PLANT_ARG_HELP)],
     json_out: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
 ) -> None:
-    """Operating (trim) point of PLANT; plant options follow, e.g. `--vx 2.5 --vz 1.5`.
+    """Operating (trim) point of PLANT; options follow: `--trim 2.5,1.5` or `--vx 2.5 --vz 1.5`.
+
+    `--trim` takes the values in the order of `wnc plant options PLANT` (quadrotor: VX,VZ).
 
     JSON: arrays `x`, `u`, `xi`, `y`, `psi` (SI units), `label`, `options`, `plant`, `names`.
     """
@@ -183,7 +196,7 @@ def trim(
         "psi": list(plant.measured_names),
     }
     if json_out:
-        typer.echo(json.dumps({"plant": plant.name, **op.to_json(), "names": names}))
+        echo_json({"plant": plant.name, **op.to_json(), "names": names})
         return
     from rich.console import Console
     from rich.table import Table
@@ -213,7 +226,7 @@ def linearize(
     plant = _load(plant_name)
     lm = plant.linearize(_trim(plant, list(ctx.args)))
     if json_out:
-        typer.echo(json.dumps({"plant": plant.name, **lm.to_json()}))
+        echo_json({"plant": plant.name, **lm.to_json()})
         return
     import numpy as np
 
@@ -252,21 +265,14 @@ def accuracy(
     signal and scenario, and the pulse parameters used (the thesis gives none).
     """
     if plant_name != "crane":
-        typer.echo(
-            f"error: no §3.2.3-style accuracy experiment for plant {plant_name!r} (only 'crane')",
-            err=True,
-        )
-        raise typer.Exit(code=2)
-    try:
-        level_values = None if levels is None else [float(v) for v in levels.split(",")]
-    except ValueError:
-        typer.echo(f"error: --levels needs comma-separated numbers, got {levels!r}", err=True)
-        raise typer.Exit(code=2) from None
+        raise _fail(f"no §3.2.3-style accuracy experiment for plant {plant_name!r} (only 'crane')")
+    level_values = None if levels is None else validate.numbers("--levels", levels)
+    validate.finite_positive("--tau-max", tau_max_s, unit="s")
     from plants.crane.accuracy import accuracy_experiment
 
     result = accuracy_experiment(levels=level_values, relative=not absolute, tau_max_s=tau_max_s)
     if json_out:
-        typer.echo(json.dumps(result.to_json()))
+        echo_json(result.to_json())
         return
     from rich.console import Console
     from rich.table import Table
