@@ -12,14 +12,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from emulator.node.sensors import NoisySensors, sensor_model
+from emulator.radio.params import RadioParams, load_radio_params
 from ground.node.estimation import ESTIMATORS, EstimatorStage, estimator_stage
+from ground.node.ground_node import link_configs
+from ground.protocol.core import Transmitter
 from ground.protocol.node_config import NodeConfig
 
 __all__ = [
-    "COMMAND_FLOOR_TICKS",
     "check_estimator",
     "check_link",
     "check_sensor_noise",
+    "command_floor_ticks",
     "estimation_metrics",
     "estimator_stage",
     "ge_link",
@@ -30,12 +33,46 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: Constant part of the command frames' one-way delay assumed by the ground's rebuild of the
-#: applied inputs, in node ticks (4 µs): CCA (8 symbols) + turnaround (12) + the PPDU of a
-#: one-value frame, 128 + 192 + 1216 µs at 250 kbit/s, without backoff (the minimum the plant's
-#: receiver locks on). An error of δ ticks shifts the rebuilt inputs by δ·4 µs, far below one
-#: tick (5 ms), so it is a model error of the second order.
-COMMAND_FLOOR_TICKS = 384
+
+def command_floor_ticks(cfg: NodeConfig, params: RadioParams | None, signed: bool) -> int:
+    """Constant part of the command frames' one-way delay, in node ticks.
+
+    The plant's receiver locks on the smallest delay of its frames: CCA + turnaround + the PPDU
+    of the shortest command frame (the completion frame; 13 B longer when signed), sent without
+    backoff. The ground's rebuild of the applied inputs offers its own frames that much after
+    their send tick; an error of δ ticks shifts the rebuilt inputs by δ ticks in time.
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        Node description (command link, tick rate).
+    params : RadioParams or None
+        The radio model of the run (``None``: the default parameters).
+    signed : bool
+        Whether the ground signs its commands.
+
+    Returns
+    -------
+    int
+        Ticks (``cfg.tick_hz``).
+    """
+    if params is None:
+        params = load_radio_params()
+    down = link_configs(cfg)[1]
+    tx = Transmitter(down)
+    if signed:
+        tx.set_signing(bytes(32))  # the key does not change the frame length
+    zeros = [0.0] * down.n_signals
+    lengths = set()
+    for _ in range((down.n_signals + 1) * down.repeats):
+        frame = tx.tick(tx.next_due, zeros)
+        if frame is not None:
+            lengths.add(len(frame))
+    shortest = min(lengths)
+    floor_s = (
+        params.cca_s + params.turnaround_s + params.frame_airtime_s(params.psdu_bytes(shortest))
+    )
+    return round(floor_s * cfg.tick_hz)
 
 
 def ge_link(spec: str) -> dict[str, float]:

@@ -35,7 +35,7 @@ from scenarios.common import (
 )
 from scenarios.controllers import scenario_data
 from scenarios.estimation import (
-    COMMAND_FLOOR_TICKS,
+    command_floor_ticks,
     estimation_metrics,
     estimator_stage,
     ge_link,
@@ -160,7 +160,12 @@ def quadrotor_climb(
         plant=plant,
         sigma=sigma,
         quant_step=qstep,
-        floor_ticks=COMMAND_FLOOR_TICKS,
+        # run_loop signs only towards the emulated firmware it builds itself (no node_factory)
+        floor_ticks=command_floor_ticks(
+            cfg,
+            kwargs["radio_params"],
+            kwargs.get("key") is not None and kwargs.get("node_factory") is None,
+        ),
     )
     run = run_loop(
         loop, cfg, plant, loop.op.x, omega, T, dt, xi_half_steps=xi_half, estimator=stage, **kwargs

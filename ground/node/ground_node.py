@@ -210,6 +210,8 @@ class GroundNode:
         self._omega_fn = omega_fn
         self._record = record
         self.estimator = estimator
+        if estimator is not None:
+            estimator.inputs.set_key(self.key)  # it rebuilds the commands the plant verified
         self.log = GroundLog()
 
     @property

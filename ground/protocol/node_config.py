@@ -242,7 +242,7 @@ PWM_CHANNEL_MAX = 15
 
 _F = float("inf")
 #: The schema: for every table, its keys with (type, lowest, highest, lowest excluded). A key not
-#: listed is refused (a typo must not be ignored); a new key (issue 16: ``groups``) is one entry.
+#: listed is refused (a typo must not be ignored); optional keys are in :data:`_OPTIONAL`.
 SCHEMA: dict[str, dict[str, tuple[type, float, float, bool]]] = {
     "": {"plant": (str, 0, 0, False)},
     "link": {
@@ -279,6 +279,12 @@ SCHEMA: dict[str, dict[str, tuple[type, float, float, bool]]] = {
 #: Top-level tables (one) and arrays of tables (several).
 _TABLES = ("link", "firmware")
 _ARRAYS = ("measured", "command")
+#: Optional keys per table, checked where they are read (load_node_config): slot groups
+#: (issue 16), the ground node's estimator and the sensors' noise model (issue 20).
+_OPTIONAL: dict[str, tuple[str, ...]] = {
+    "": ("groups", "estimator"),
+    "measured": ("sigma", "quant_step"),
+}
 
 
 def _check_table(path: Path, where: str, table: object, kind: str) -> None:
@@ -286,11 +292,12 @@ def _check_table(path: Path, where: str, table: object, kind: str) -> None:
     if not isinstance(table, dict):
         raise ValueError(f"{path}: {where} must be a table")
     schema = SCHEMA[kind]
-    extra = set(table) - set(schema) - (set(_TABLES + _ARRAYS) if kind == "" else set())
+    optional = _OPTIONAL.get(kind, ())
+    extra = set(table) - set(schema) - set(optional)
+    extra -= set(_TABLES + _ARRAYS) if kind == "" else set()
     if extra:
-        raise ValueError(
-            f"{path}: {where}: unknown key {sorted(extra)[0]!r}; known: {', '.join(schema)}"
-        )
+        known = ", ".join((*schema, *optional))
+        raise ValueError(f"{path}: {where}: unknown key {sorted(extra)[0]!r}; known: {known}")
     for key, (typ, lo, hi, lo_open) in schema.items():
         name = f"{where}.{key}" if where else key
         if key not in table:

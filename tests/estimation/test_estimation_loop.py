@@ -73,10 +73,17 @@ def test_rebuilt_inputs_equal_the_applied_actuator_values(runs) -> None:
     ticks = {round(t / sub_s): np.asarray(v) for t, v, *_ in run.result.node_ticks}
     window = inputs.window(n - 40, 40)
     assert window is not None
+    # The ground offers its frames a modelled constant delay after sending (the radio's floor);
+    # the plant's receiver locks on the smallest delay its lock window saw, which may be a slot
+    # frame's (160 µs longer than the completion frame's) or one with a backoff period (320 µs).
+    # A time shift δ moves the rebuilt values by at most |du/dt|·δ: the bound, plus float32.
+    applied_all = np.array([ticks[k] for k in sorted(ticks)])
+    slope = np.abs(np.diff(applied_all, axis=0)).max(axis=0) / sub_s
+    bound = slope * 480e-6 + 1e-6
     for j, u in enumerate(window):
         k = n - 40 + j
         applied = ticks[k + 1]  # ground tick index k is timeline instant (k + 1) T_sub
-        np.testing.assert_allclose(u, applied, rtol=0, atol=1e-5)  # float32 actuator values
+        assert np.all(np.abs(u - applied) <= bound), (u - applied, bound)
 
 
 runner = CliRunner()

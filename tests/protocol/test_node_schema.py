@@ -70,4 +70,6 @@ def test_pic32_channel_list_is_the_vendor_list() -> None:
 
 def test_the_shipped_descriptions_pass() -> None:
     for path in sorted(CONFIG_DIR.glob("*.toml")):
-        assert load_node_config(path).plant == path.stem
+        plant = load_node_config(path).plant
+        # a node is named after its plant, or plant-variant (bench6x3-grouped: issue 16)
+        assert path.stem == plant or path.stem.startswith(plant + "-"), path

@@ -19,7 +19,14 @@ from collections import deque
 import numpy as np
 from numpy.typing import NDArray
 
-from ground.protocol.core import RX_FLAG_COMPLETE, LinkConfig, Mode, Receiver, Reconstructor
+from ground.protocol.core import (
+    RX_FLAG_COMPLETE,
+    Decoder,
+    LinkConfig,
+    Mode,
+    Receiver,
+    Reconstructor,
+)
 from ground.protocol.node_config import NodeConfig
 
 __all__ = ["AppliedInputs"]
@@ -68,6 +75,20 @@ class AppliedInputs:
         self._pending: deque[tuple[int, bytes]] = deque()
         self._hist = np.zeros((int(history), n_u))
         self._n = 0  # ticks recorded
+        self._dec: Decoder | None = None  # signed commands: decoded with the link key first
+
+    def set_key(self, key: bytes | None) -> None:
+        """Decode the ground's command frames with the link key (signed commands, issue 12).
+
+        The receiver's own decoder takes unsigned frames only; with signing the plant's
+        decoder checks the signature first, so this copy does the same.
+
+        Parameters
+        ----------
+        key : bytes or None
+            The 32-byte link key the ground node signs with; ``None``: unsigned commands.
+        """
+        self._dec = None if key is None else Decoder(key)
 
     @property
     def ticks_recorded(self) -> int:
@@ -85,7 +106,11 @@ class AppliedInputs:
         pend = self._pending
         while pend and ((now - pend[0][0]) % _TICK_MOD) < _TICK_MOD // 2:
             t_arr, frame = pend.popleft()
-            self._rx.push_bytes(t_arr, frame)
+            if self._dec is None:
+                self._rx.push_bytes(t_arr, frame)
+            else:
+                for f in self._dec.push(frame):
+                    self._rx.push_frame(t_arr, f)
         rel = self._rx.tick_in_place(now)
         if rel is not None and rel[2] & RX_FLAG_COMPLETE:
             self._recon.push_released(self._rx)
