@@ -7,6 +7,7 @@ The implementations are imported when a scenario runs, not here, so that listing
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,40 @@ __all__: list[str] = []
 def _quadrotor_climb(out_dir: Path, opts: ScenarioOptions, /, **kw: Any) -> ScenarioResult:
     from scenarios.quadrotor import quadrotor_climb
 
-    return quadrotor_climb(out_dir, opts, **kw)
+    return quadrotor_climb(out_dir, opts, **_climb_amplitudes(kw))
+
+
+def _climb_amplitudes(kw: dict[str, Any]) -> dict[str, Any]:
+    """``alpha_1`` … ``beta_2`` (one flag each) as the ``alpha`` / ``beta`` pairs of the climb.
+
+    A component left out keeps its §5.4 value (α from ``data/scenarios.toml``, β the plant file's
+    ``xi_bound``), so ``--alpha-1 0.5`` runs the same numbers as no flag at all.
+    """
+    out: dict[str, Any] = {}
+    for pair, default in (("alpha", _default_alpha), ("beta", _default_beta)):
+        given = [kw.get(f"{pair}_{i}") for i in (1, 2)]
+        if any(v is not None for v in given):
+            base = default()
+            out[pair] = tuple(base[i] if v is None else float(v) for i, v in enumerate(given))
+    return out
+
+
+def _default_alpha() -> tuple[float, float]:
+    from scenarios.controllers import scenario_data
+
+    a = scenario_data()["quad_alpha"]
+    return float(a[0]), float(a[1])
+
+
+def _default_beta() -> tuple[float, float]:
+    from plants.registry import get_plant
+
+    bound = float(get_plant("quadrotor").params["xi_bound"])
+    return bound, bound
+
+
+def _non_negative(flag: str) -> Callable[[float], str | None]:
+    return lambda v: None if v >= 0 else f"{flag} must be >= 0"
 
 
 def _crane_steps(out_dir: Path, opts: ScenarioOptions, /, **kw: Any) -> ScenarioResult:
@@ -67,6 +101,22 @@ register_scenario(
         "quadrotor",
         "Climbing manoeuvre with random air disturbances (thesis §5.4, Figs 5.1-5.8).",
         _quadrotor_climb,
+        extras=(
+            ExtraOption("alpha_1", float, "Command amplitude alpha_1, in m/s (default 0.5)."),
+            ExtraOption("alpha_2", float, "Command amplitude alpha_2, in m/s (default 0.5)."),
+            ExtraOption(
+                "beta_1",
+                float,
+                "Air-velocity bound beta_1, in m/s (default 0.1).",
+                _non_negative("--beta-1"),
+            ),
+            ExtraOption(
+                "beta_2",
+                float,
+                "Air-velocity bound beta_2, in m/s (default 0.1).",
+                _non_negative("--beta-2"),
+            ),
+        ),
         board=True,
         realtime=True,
     )

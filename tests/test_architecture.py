@@ -45,6 +45,8 @@ ALLOWED: dict[str, set[str]] = {
         "ground.node",
         "plants",
     },
+    # parameter sweeps on Dask: the registry's scenarios, radio parameter names, figure style
+    "scenarios.sweep": {"scenarios", "emulator.radio", "emulator.cosim"},
     "ground.cli": {"ground", "emulator", "hil", "plants", "scenarios"},
     # the machine check of `make doctor`: standard library only (it runs before the .venv exists)
     "ground.doctor": set(),

@@ -146,7 +146,14 @@ def delay_histogram_png(
 
 
 def contour_png(
-    x: Array, y: Array, z: Array, xlabel: str, ylabel: str, title: str, path: Path
+    x: Array,
+    y: Array,
+    z: Array,
+    xlabel: str,
+    ylabel: str,
+    title: str,
+    path: Path,
+    zlabel: str = "%",
 ) -> Path:
     """Filled contour plot ``z[i, j]`` over ``x[j]``, ``y[i]`` (Figs 5.9–5.12).
 
@@ -157,13 +164,15 @@ def contour_png(
     y : ndarray, shape (n_y,)
         Ordinates of the grid rows.
     z : ndarray, shape (n_y, n_x)
-        Values in percent (the colour bar is labelled ``%``).
+        Values (in percent for the ε maps).
     xlabel, ylabel : str
         Axis labels, with units.
     title : str
         Figure title.
     path : Path
         PNG file to write.
+    zlabel : str
+        Label of the colour bar (unit of ``z``).
 
     Returns
     -------
@@ -174,7 +183,7 @@ def contour_png(
     fig, ax = plt.subplots(figsize=(5.0, 4.2), dpi=100)
     cs = ax.contourf(x, y, z, levels=12)
     ax.contour(x, y, z, levels=12, colors="k", linewidths=0.4)
-    fig.colorbar(cs, ax=ax, label="%")
+    fig.colorbar(cs, ax=ax, label=zlabel)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)

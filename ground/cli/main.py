@@ -10,7 +10,7 @@ from __future__ import annotations
 import typer
 
 from ground import __version__
-from ground.cli import analyze, design, flash, hil, plant, protocol, radio, reproduce, sim
+from ground.cli import analyze, design, flash, hil, plant, protocol, radio, reproduce, sim, sweep
 
 app = typer.Typer(
     name="wnc",
@@ -26,6 +26,7 @@ app.add_typer(plant.app, name="plant")
 app.add_typer(design.app, name="design")
 app.add_typer(analyze.app, name="analyze")
 app.add_typer(sim.app, name="sim")
+app.add_typer(sweep.app, name="sweep")
 app.add_typer(hil.app, name="hil")
 app.add_typer(radio.app, name="radio")
 app.command("flash")(flash.flash)
