@@ -128,7 +128,7 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         n_workers=workers or default_workers(),
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # no fixed port: several sweeps may run side by side
         silence_logs=logging.ERROR,
     )
     client = Client(cluster)
@@ -179,6 +179,7 @@ def run_sweep(
     KeyboardInterrupt
         Re-raised after the pending tasks were cancelled (the store keeps what finished).
     """
+    from dask.base import tokenize
     from distributed import as_completed
 
     from scenarios.sweep.task import run_point
@@ -196,9 +197,11 @@ def run_sweep(
         submitted = []
         for index in todo:
             flat = int(np.ravel_multi_index(index, dims))
-            fut = client.submit(
-                run_point, spec.scenario, spec.assignment(points[index]), key=f"wnc-point-{flat}"
-            )
+            assignment = spec.assignment(points[index])
+            # The key names the inputs, not the position: a scheduler shared by several sweeps
+            # may only hand back a result computed from the same scenario and settings.
+            key = f"wnc-point-{tokenize(spec.scenario, sorted(assignment.items()))}"
+            fut = client.submit(run_point, spec.scenario, assignment, key=key)
             futures[fut.key] = (index, flat)
             submitted.append(fut)
         started = time.perf_counter()
@@ -216,6 +219,13 @@ def run_sweep(
                     n = len(run.written)
                     rate = (time.perf_counter() - started) / n
                     progress(run.skipped + n, total, rate * (len(todo) - n))
+        except KeyboardInterrupt:
+            # Closing the connections mid-flight makes distributed and tornado log tracebacks
+            # of their own; the user asked to stop, and gets one sentence from the caller.
+            for name in ("distributed", "tornado", "asyncio"):
+                logging.getLogger(name).setLevel(logging.CRITICAL)
+            client.cancel(submitted)
+            raise
         except BaseException:
             client.cancel(submitted)
             raise
