@@ -12,3 +12,21 @@ crane-codegen: $(SETUP_STAMP)
 crane-accuracy: $(SETUP_STAMP)
 	$(VENV)/bin/wnc plant accuracy crane
 	$(VENV)/bin/wnc plant accuracy crane --absolute
+
+# The C right-hand side (plants/crane/_rhs.c, written by crane-codegen) as a cffi extension,
+# plants/crane/_crane_c*.so, which Crane.f uses for one state at a time (the co-simulation).
+CRANE_C_STAMP := $(BUILD)/crane/.stamp
+
+ifeq ($(wildcard plants/crane/_crane_c*.so),)
+.PHONY: $(CRANE_C_STAMP)
+endif
+
+$(CRANE_C_STAMP): plants/crane/_rhs.c plants/crane/_build.py $(SETUP_STAMP)
+	@mkdir -p $(@D)
+	$(VPY) -m plants.crane._build
+	@touch $@
+
+.PHONY: crane-c
+crane-c: $(CRANE_C_STAMP)
+
+BUILD_TARGETS += crane-c

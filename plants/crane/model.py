@@ -17,7 +17,7 @@ deviation from ``ωt + q1,0``.  :attr:`OperatingPoint.x` holds the state at ``t 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import cast
 
 import numpy as np
@@ -48,6 +48,47 @@ def _batch(a: Array, n: int) -> tuple[Array, bool]:
     if a2.shape[-1] != n:
         raise ValueError(f"expected last axis of length {n}, got shape {a.shape}")
     return a2, single
+
+
+def _c_rhs(p: Mapping[str, float]) -> Callable[[Array, Array, Array], Array | None] | None:
+    """``(x, w, xi) -> ẋ`` of one state by ``plants.crane._crane_c``; ``None`` if not built.
+
+    The function returns ``None`` for batched arguments and where the C code refuses the state
+    (``M(q)`` not positive definite, or not finite): the numpy path then answers as before.
+    """
+    try:
+        from plants.crane import _crane_c
+    except ImportError:  # the extension is built by `make build`; numpy serves without it
+        return None
+    ffi, lib = _crane_c.ffi, _crane_c.lib
+    names = []
+    while (name := lib.crane_param_name(len(names))) != ffi.NULL:
+        names.append(ffi.string(name).decode())
+    pvec = np.array([p[n] for n in names], dtype=float)
+    p_c = ffi.from_buffer("double[]", pvec)
+    buf = ffi.from_buffer
+    xdot_fn = lib.crane_xdot
+
+    def xdot(x: Array, w: Array, xi: Array) -> Array | None:
+        if np.ndim(x) != 1 or np.ndim(w) != 1 or np.ndim(xi) != 1:
+            return None
+        xa = np.ascontiguousarray(x, dtype=float)
+        wa = np.ascontiguousarray(w, dtype=float)
+        xia = np.ascontiguousarray(xi, dtype=float)
+        if xa.shape != (16,) or wa.shape != (3,) or xia.shape != (3,):
+            return None
+        out = np.empty(16)
+        rc = xdot_fn(
+            buf("double[]", xa),
+            buf("double[]", wa),
+            buf("double[]", xia),
+            p_c,
+            buf("double[]", out, require_writable=True),
+        )
+        return out if rc == 0 else None
+
+    xdot.keepalive = (pvec, p_c)  # type: ignore[attr-defined]
+    return xdot
 
 
 class Crane:
@@ -86,6 +127,7 @@ class Crane:
         self._params = params if params is not None else load_params("crane")
         self.gains = pid_gains(self._params)
         self._p: dict[str, float] = {**dict(self._params), **self.gains}
+        self._c = _c_rhs(self._p)
         p = self._params
         #: CLI flag -> {"param", "unit", "default", "help"} (read by ``wnc plant trim``).
         self.trim_options: dict[str, dict[str, object]] = {
@@ -116,6 +158,11 @@ class Crane:
         }
 
     @property
+    def uses_c(self) -> bool:
+        """Whether single states are evaluated by the C right-hand side (built by make build)."""
+        return self._c is not None
+
+    @property
     def params(self) -> Mapping[str, float]:
         """Parameters of ``data/crane.toml`` (a :class:`ParameterSet`)."""
         return self._params
@@ -123,6 +170,10 @@ class Crane:
     # -- model ---------------------------------------------------------------------------
     def f(self, x: Array, u: Array, xi: Array) -> Array:
         """``ẋ = E(x)⁻¹ f(x, w, xi)`` (eq. 3.1), batched over a leading axis.
+
+        One state at a time (the co-simulation's RK4) goes through the generated C code
+        (:attr:`uses_c`; equal to the numpy path to 1e-12, tests/plants/test_crane_c.py): numpy's
+        per-call overhead on 16-vectors was most of the crane co-simulation's time.
 
         Parameters
         ----------
@@ -135,6 +186,10 @@ class Crane:
         -------
         ndarray, same leading shape as ``x``
         """
+        if self._c is not None:
+            xdot_c = self._c(x, u, xi)
+            if xdot_c is not None:
+                return xdot_c
         xb, single = _batch(x, 16)
         wb = np.broadcast_to(_batch(u, 3)[0], (xb.shape[0], 3))
         xib = np.broadcast_to(_batch(xi, 3)[0], (xb.shape[0], 3))

@@ -26,6 +26,11 @@ def test_committed_code_is_the_regenerated_code(model: derive.CraneSymbolic) -> 
     assert derive.generate_source(model) == GENERATED.read_text()
 
 
+def test_committed_c_code_is_the_regenerated_code(model: derive.CraneSymbolic) -> None:
+    # The C right-hand side (plants/crane/_rhs.c) comes from the same derivation.
+    assert derive.generate_c_source(model) == derive.GENERATED_C_PATH.read_text()
+
+
 def _numeric_params(rng: np.random.Generator, model: derive.CraneSymbolic) -> dict:
     return {sym: float(rng.uniform(0.5, 3.0)) for sym in model.params.values()}
 
