@@ -57,11 +57,10 @@ def _c_rhs(p: Mapping[str, float]) -> Callable[[Array, Array, Array], Array | No
     (``M(q)`` not positive definite, or not finite): the numpy path then answers as before.
     """
     try:
-        from plants.crane import _crane_c
+        from plants.crane._crane_c import ffi, lib
     except ImportError:  # the extension is built by `make build`; numpy serves without it
         return None
-    ffi, lib = _crane_c.ffi, _crane_c.lib
-    names = []
+    names: list[str] = []
     while (name := lib.crane_param_name(len(names))) != ffi.NULL:
         names.append(ffi.string(name).decode())
     pvec = np.array([p[n] for n in names], dtype=float)
