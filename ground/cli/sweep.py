@@ -87,7 +87,7 @@ def build_spec(scenario_name: str, grid: list[str], seeds: int | None, settings:
     """
     from scenarios import get_scenario
     from scenarios.sweep.grid import parse_axis, seed_axis
-    from scenarios.sweep.params import check_values
+    from scenarios.sweep.params import check_pairs, check_values
     from scenarios.sweep.store import SweepSpec
 
     scenario = get_scenario(scenario_name)
@@ -107,7 +107,8 @@ def build_spec(scenario_name: str, grid: list[str], seeds: int | None, settings:
     for name, value in fixed.items():
         check_values(scenario, name, (value,), fixed)
     for axis in axes:
-        check_values(scenario, axis.name, axis.values, fixed)
+        check_values(scenario, axis.name, axis.values, fixed, names)
+    check_pairs({a.name: a.values for a in axes})
     return SweepSpec(scenario.name, tuple(axes), fixed)
 
 

@@ -197,3 +197,31 @@ def test_cli_existing_sweep_needs_resume(tmp_path):
     r = CliRunner().invoke(app, [*base[:3], "alpha_1=0:2:2", *base[4:], "--resume"])
     assert r.exit_code == 2 and "holds another sweep" in r.stderr
     assert SweepStore(tmp_path, spec).finished() == {0}  # untouched
+
+
+def test_gilbert_elliott_loss_and_burst():
+    from scenarios.sweep.params import check_pairs, gilbert_elliott
+
+    ge = gilbert_elliott(0.3, 5.0)
+    p_gb, p_bg = ge["ge_p_good_to_bad"], ge["ge_p_bad_to_good"]
+    # independent: the stationary distribution of the two-state chain and its sojourn time
+    P = np.array([[1 - p_gb, p_gb], [p_bg, 1 - p_bg]])
+    vals, vecs = np.linalg.eig(P.T)
+    pi = np.real(vecs[:, np.argmin(np.abs(vals - 1))])
+    pi /= pi.sum()
+    assert pi[1] == pytest.approx(0.3, rel=1e-12)
+    assert 1 / p_bg == pytest.approx(5.0, rel=1e-12)
+    climb = get_scenario("quadrotor-climb")
+    options, _ = point_call(climb, {"loss_rate": 0.3, "burst_frames": 5.0})
+    assert options["radio"] == ge
+    options, _ = point_call(climb, {"loss_rate": 0.2})  # bursts of one: independent losses
+    assert options["radio"]["ge_p_bad_to_good"] == 1.0
+    with pytest.raises(ValueError, match="probability > 1"):
+        check_values(climb, "loss_rate", (0.7,), {})  # burst 1: p_gb = 2.33
+    check_values(climb, "loss_rate", (0.7,), {}, swept=("loss_rate", "burst_frames"))
+    with pytest.raises(ValueError, match="probability > 1"):
+        check_pairs({"loss_rate": (0.0, 0.7), "burst_frames": (1.0, 20.0)})
+    with pytest.raises(ValueError, match="drop --set ge_p_bad_to_good"):
+        check_values(climb, "loss_rate", (0.1,), {"ge_p_bad_to_good": 0.5})
+    with pytest.raises(ValueError, match="burst_frames must be >= 1"):
+        check_values(climb, "burst_frames", (0.5,), {})
