@@ -27,6 +27,7 @@ from ground.cli import (
     radio,
     reproduce,
     sim,
+    sweep,
 )
 from ground.cli.errors import WncGroup
 
@@ -73,6 +74,7 @@ app.add_typer(plant.app, name="plant")
 app.add_typer(design.app, name="design")
 app.add_typer(analyze.app, name="analyze")
 app.add_typer(sim.app, name="sim")
+app.add_typer(sweep.app, name="sweep")
 app.add_typer(hil.app, name="hil")
 app.add_typer(radio.app, name="radio")
 app.add_typer(keys.app, name="keys")
