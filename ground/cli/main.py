@@ -10,7 +10,18 @@ from __future__ import annotations
 import typer
 
 from ground import __version__
-from ground.cli import analyze, design, flash, hil, plant, protocol, radio, reproduce, sim
+from ground.cli import (
+    analyze,
+    design,
+    flash,
+    hil,
+    plant,
+    protocol,
+    radio,
+    reproduce,
+    sim,
+    switching,
+)
 
 app = typer.Typer(
     name="wnc",
@@ -28,6 +39,7 @@ app.add_typer(analyze.app, name="analyze")
 app.add_typer(sim.app, name="sim")
 app.add_typer(hil.app, name="hil")
 app.add_typer(radio.app, name="radio")
+app.add_typer(switching.app, name="switching")
 app.command("flash")(flash.flash)
 
 
