@@ -146,6 +146,7 @@ def run_loop(
     zoh: bool = False,
     node_factory: Callable[[NodeConfig, float], Any] | None = None,
     progress: Callable[[float], None] | None = None,
+    supervisor: Any | None = None,
 ) -> LoopRun:
     """Run one closed loop end to end.
 
@@ -191,6 +192,9 @@ def run_loop(
         firmware (:class:`~emulator.node.emulated.EmulatedNode`).
     progress : callable, optional
         Progress callback (simulated time).
+    supervisor : object, optional
+        Passed to the ground node (:class:`~ground.node.ground_node.GroundNode`, scheme only):
+        the switching supervisor of ch. 6, told of cycle starts and link completeness.
 
     Returns
     -------
@@ -219,7 +223,9 @@ def run_loop(
 
         factory = node_factory if node_factory is not None else EmulatedNode
         pnode = factory(cfg, t0)
-        gnode = GroundNode(cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0)
+        gnode = GroundNode(
+            cfg, ctrl, psi_bar, u_bar, omega_timeline, t0_s=t0, supervisor=supervisor
+        )
     else:
         from emulator.cosim.baseline import BaselineGround, BaselinePlantNode
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -144,6 +144,12 @@ class GroundNode:
         Reconstruction of ψ (DQI per the thesis; ZOH for the comparison of §3.2.11).
     record : bool
         Keep the per-tick log (:attr:`log`).
+    supervisor : object, optional
+        Told before every controller step ``supervisor.observe(t_s, cycle_start,
+        link_complete)``: whether a cycle of the command link starts at this tick and whether
+        the last released measured vector was complete with a fresh reconstruction (e.g.
+        :class:`~ground.controller.switching.supervisor.SwitchingSupervisor`, which is then also
+        the ``controller``). ``None``: nothing is told (the behaviour without switching).
     """
 
     def __init__(
@@ -156,6 +162,7 @@ class GroundNode:
         t0_s: float = 0.0,
         mode: Mode = Mode.DQI,
         record: bool = True,
+        supervisor: Any | None = None,
     ) -> None:
         self.cfg = cfg
         self.up_cfg, self.down_cfg = link_configs(cfg)
@@ -178,6 +185,8 @@ class GroundNode:
         self._omega_fn = omega_fn
         self._record = record
         self.log = GroundLog()
+        self._supervisor = supervisor
+        self._last_complete = False
 
     @property
     def time_s(self) -> float:
@@ -269,6 +278,7 @@ class GroundNode:
         if released is not None:
             cycle, t_release, flags = released
             self.log.releases.append((t, cycle, t_release, flags))
+            self._last_complete = bool(flags & RX_FLAG_COMPLETE)
             if flags & RX_FLAG_COMPLETE:
                 self._recon.push_released(self._rx)
                 self._pushed += 1
@@ -279,6 +289,10 @@ class GroundNode:
         else:
             psi_r = self._psi_bar
         omega = np.asarray(self._omega_fn(t), dtype=float)
+        if self._supervisor is not None:
+            unwrapped = round((t - self._t0) * self._tick_hz)
+            cycle_start = unwrapped % self.down_cfg.cycle_ticks == 0  # tx cycles start at 0
+            self._supervisor.observe(t, cycle_start, self._last_complete and not stale)
         u = self._u_bar + self._ctrl.step(psi_r - self._psi_bar, omega)
         if self._record:
             log = self.log
