@@ -129,3 +129,20 @@ register_scenario(
         board=True,
     )
 )
+
+
+def _quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResult:
+    from scenarios.switching import quadrotor_switching
+
+    return quadrotor_switching(out_dir, opts)
+
+
+register_scenario(
+    Scenario(
+        "quadrotor-switching",
+        "quadrotor",
+        "Stepwise safe switching rho_0 -> rho_1 -> rho_2 vs one step with C(chi_1) only "
+        "(thesis §6.5.3.2, Figs 6.6-6.13).",
+        _quadrotor_switching,
+    )
+)
