@@ -87,7 +87,12 @@ def _reference(bank: Any, events: list[Any], t: Array, t_rel: float, y0: Array) 
 
 
 def _run(
-    bank: Any, plan: Any, t_wait_s: float, opts: ScenarioOptions, main: bool
+    bank: Any,
+    plan: Any,
+    t_wait_s: float,
+    opts: ScenarioOptions,
+    main: bool,
+    delayless: bool = False,
 ) -> dict[str, Any]:
     """One supervised co-simulation; its trajectories, events and costs."""
     from emulator.cosim.loop import run_loop
@@ -120,6 +125,7 @@ def _run(
         u_bar_node=c1.op.u,
         start=plan.points[0],
         bumpless_tau_s=float(switching_settings()["bumpless_tau"]),
+        delayless=delayless,
     )
     kw = loop_kwargs(opts, d, node=main)
     t_rel = float(kw["warmup_s"])
@@ -152,7 +158,9 @@ def _run(
     }
 
 
-def quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResult:
+def quadrotor_switching(
+    out_dir: Path, opts: ScenarioOptions, /, *, delayless: bool = False
+) -> ScenarioResult:
     """Stepwise safe switching vs the single step (§6.5.3.2, Figs 6.6–6.13) end to end.
 
     Parameters
@@ -161,6 +169,9 @@ def quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResu
         Output folder.
     opts : ScenarioOptions
         Common options (``duration_s`` default 20 s after the release).
+    delayless : bool
+        Also run the switching plan with the delayless precompensators ``G(s, 1, 1)`` (same K)
+        on the delayed network: the "ten times" comparison of §6.5.3.2.
 
     Returns
     -------
@@ -193,6 +204,9 @@ def quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResu
     single = _run(bank, single_plan, t_wait, quiet, main=False)
     sw05 = _run(bank, switching_plan, t_wait_05, quiet, main=False)
     planned = plan(bank, sd["rho_0"], sd["rho_2"])
+    nodelay = (
+        _run(bank, switching_plan, t_wait, quiet, main=False, delayless=True) if delayless else None
+    )
 
     def incr(a: dict[str, Any]) -> list[float]:
         pairs = zip(a["settling_s"], single["settling_s"], strict=True)
@@ -222,6 +236,9 @@ def quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResu
         "settling_single_step_s": single["settling_s"],
         "settling_increase_pct": incr(sw),
         "settling_increase_eps05_pct": incr(sw05),
+        "voltage_range_switching_V": _range(sw["run"].result.u_applied),
+        "voltage_range_single_step_V": _range(single["run"].result.u_applied),
+        "J_tilde_delayless_pct": None if nodelay is None else nodelay["costs"].j_tilde_pct,
         "events": sw["events"],
         "planner": planned.to_json(),
         "delays": delays,
@@ -239,6 +256,8 @@ def quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResu
         ("J~ switching, eps_s = 0.05 [%]", sw05["costs"].j_tilde_pct, "not significantly changed"),
         ("switches at cycle starts", sw["switches_at_cycle_starts"], "(safe switching)"),
     ]
+    if nodelay is not None:
+        table.append(("J~ delayless G, switching [%]", metrics["J_tilde_delayless_pct"], ">= 10x"))
     if opts.write:
         out_dir.mkdir(parents=True, exist_ok=True)
         _figures(out_dir, sw, single)
@@ -247,6 +266,10 @@ def quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResu
 
         (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=False) + "\n")
     return result(metrics, table, out_dir)
+
+
+def _range(u: Array) -> list[float]:
+    return [float(np.min(u)), float(np.max(u))]
 
 
 def _lags(shape: Any) -> list[float]:

@@ -131,10 +131,10 @@ register_scenario(
 )
 
 
-def _quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /) -> ScenarioResult:
+def _quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /, **kw: Any) -> ScenarioResult:
     from scenarios.switching import quadrotor_switching
 
-    return quadrotor_switching(out_dir, opts)
+    return quadrotor_switching(out_dir, opts, **kw)
 
 
 register_scenario(
@@ -144,5 +144,12 @@ register_scenario(
         "Stepwise safe switching rho_0 -> rho_1 -> rho_2 vs one step with C(chi_1) only "
         "(thesis §6.5.3.2, Figs 6.6-6.13).",
         _quadrotor_switching,
+        extras=(
+            ExtraOption(
+                "delayless",
+                bool,
+                "Also run the plan with the delayless precompensators G(s,1,1) (the 'ten times').",
+            ),
+        ),
     )
 )

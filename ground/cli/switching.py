@@ -227,3 +227,87 @@ def plan_cmd(
         return
     for c, a, b in p.legs():
         typer.echo(f"{c}: ({a.y[0]:g}, {a.y[1]:g}) -> ({b.y[0]:g}, {b.y[1]:g}) m/s")
+
+
+@app.command("map")
+def map_cmd(
+    bank_path: Annotated[Path, typer.Argument(metavar="BANK", help="Bank file.")],
+    point: Annotated[str, typer.Option("--point", help="Nominal point, e.g. chi_1.")] = "chi_1",
+    span: Annotated[
+        float, typer.Option("--span", help="Half width of the omega~ grid, in m/s (> 0).")
+    ] = 10.0,
+    n: Annotated[int, typer.Option("--n", help="Grid points per axis (3 to 21).")] = 5,
+    png: Annotated[Path | None, typer.Option("--png", help="Contour picture to write.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Fig. 6.2: J~ of the steps chi_j -> chi_j + omega~ over a small grid (6.19 marks failures)."""
+    import numpy as np
+
+    from ground.controller.switching.costs import costs
+    from ground.controller.switching.transition import simulate_transitions
+
+    if not (math.isfinite(span) and span > 0):
+        _fail(f"--span expects a half width > 0 m/s, got {span!r}")
+    if not 3 <= n <= 21:
+        _fail(f"--n expects 3 to 21 grid points per axis, got {n}")
+    bank = _bank(bank_path)
+    names = [p.name for p in bank.points]
+    if point not in names:
+        _fail(f"--point expects one of {', '.join(names)}, got {point!r}")
+    pt = bank.points[names.index(point)]
+    s = bank.settings
+    c = pt.controller
+    T = float(pt.area["horizon_s"]) if pt.area else 20.0
+    g = np.linspace(-span, span, n)
+    w1, w2 = np.meshgrid(g, g)  # rows: omega~_2
+    steps = np.stack([w1.ravel(), w2.ravel()], axis=1)
+    keep = np.any(steps != 0.0, axis=1)  # the zero step has 0/0 costs
+    typer.echo(f"{int(keep.sum())} transitions of {T:g} s ...", err=True)
+    idx = np.nonzero(keep)[0]
+    try:
+        with np.errstate(all="ignore"):  # a diverging loop is reported, not raised
+            tr = simulate_transitions(c, c.y_bar, c.y_bar + steps[idx], T, dt_s=float(s["dt"]))
+    except ValueError as exc:
+        _fail(f"map failed: {exc}", 1)
+    jt = np.zeros(steps.shape[0])
+    ok = np.ones(steps.shape[0], dtype=bool)
+    for b, i in enumerate(idx):
+        try:
+            ci = costs(tr.pair(b), float(s["mu"]))
+        except ValueError:  # non-finite response: the loop diverged
+            jt[i], ok[i] = np.nan, False
+            continue
+        jt[i] = ci.j_tilde_pct
+        ok[i] = ci.j_1_pct <= 100 * s["eps_1"] and ci.j_o_pct <= 100 * s["eps_o"]
+    out = {
+        "point": point,
+        "grid_m_s": g.tolist(),
+        "J_tilde_pct": [[None if math.isnan(v) else v for v in row] for row in jt.reshape(n, n)],
+        "constraints_6_19_hold": ok.reshape(n, n).tolist(),
+        "eps_tilde_pct": 100 * float(s["eps_tilde"]),
+        "note": "rows: omega~_2, columns: omega~_1; the centre (zero step) is 0 by convention",
+    }
+    if png is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        z = np.ma.masked_where(~ok.reshape(n, n), jt.reshape(n, n))
+        fig, ax = plt.subplots(figsize=(5.0, 4.2), dpi=100)
+        ax.set_facecolor("0.6")  # grey where (6.19) fails
+        cf = ax.contourf(g, g, z, levels=12)
+        fig.colorbar(cf, ax=ax, label="J~ [%]")
+        ax.contour(g, g, np.nan_to_num(jt.reshape(n, n), nan=1e3), levels=[out["eps_tilde_pct"]],
+                   colors="r")  # fmt: skip
+        ax.set_xlabel("omega~_1 [m/s]")
+        ax.set_ylabel("omega~_2 [m/s]")
+        ax.set_title(f"Fig. 6.2 J~ at {point} ({n}x{n} grid), red: e~", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(png)
+        plt.close(fig)
+    if as_json:
+        emit_json(out)
+        return
+    worst = float(np.nanmax(jt))
+    typer.echo(f"max J~ = {worst:.3f} %, (6.19) fails at {int((~ok).sum())} of {n * n} points")

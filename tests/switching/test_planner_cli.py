@@ -82,3 +82,12 @@ def test_cli_bad_bank(tmp_path) -> None:
     p.write_text("{}")
     r = runner.invoke(app, ["switching", "areas", str(p), "--json"])
     assert r.exit_code == 2 and "not a switching bank" in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [(["--n", "2"], "--n"), (["--span", "0"], "--span"), (["--point", "chi_9"], "--point")],
+)
+def test_cli_map_rejects_bad_options(args: list[str], needle: str) -> None:
+    r = runner.invoke(app, ["switching", "map", str(BANK), *args, "--json"])
+    assert r.exit_code == 2 and r.stderr.startswith("error: ") and needle in r.stderr

@@ -98,6 +98,8 @@ class SwitchingSupervisor:
         The ground node's operating point (it passes ``ψ − ψ̄_node`` and adds ``ū_node``).
     bumpless_tau_s : float
         ``τ_b`` of the bumpless transfer (s, > 0).
+    delayless : bool
+        Run the precompensators with every delay set to 0 (the delayless-design comparison).
     """
 
     def __init__(
@@ -111,6 +113,7 @@ class SwitchingSupervisor:
         u_bar_node: ArrayLike,
         start: str | None = None,
         bumpless_tau_s: float = 1.0,
+        delayless: bool = False,
     ) -> None:
         if not (dt_s > 0 and t_wait_s > 0 and bumpless_tau_s > 0):
             raise ValueError("dt_s, t_wait_s and bumpless_tau_s must be > 0")
@@ -120,7 +123,7 @@ class SwitchingSupervisor:
         self.tau_b_s = float(bumpless_tau_s)
         self._names = [p.name for p in bank.points]
         self._ctrl = {p.name: p.controller for p in bank.points}
-        self._rt = {p.name: p.controller.runtime(dt_s) for p in bank.points}
+        self._rt = {p.name: p.controller.runtime(dt_s, delayless) for p in bank.points}
         self._psi_node = np.asarray(psi_bar_node, dtype=float).copy()
         self._u_node = np.asarray(u_bar_node, dtype=float).copy()
         y0 = np.asarray(y_start, dtype=float).copy()

@@ -77,17 +77,30 @@ class TrimController:
         """``χ̄_j = (ū_1, ū_2, ȳ_1, ȳ_2)`` (V, V, m/s, m/s)."""
         return np.concatenate([np.asarray(self.op.u, dtype=float), self.y_bar])
 
-    def runtime(self, dt_s: float) -> Any:
+    def runtime(self, dt_s: float, delayless: bool = False) -> Any:
         """A fresh realized controller ticking every ``dt_s`` (state at rest).
 
         Parameters
         ----------
         dt_s : float
             Tick, in s; ``τ_1``, ``τ_2`` must be whole multiples of it.
+        delayless : bool
+            Every delay of the precompensator set to 0 (``G(s, 1, 1)``, the "delayless design"
+            comparison of §6.5.3.2; ``K`` is kept).
         """
         from ground.controller.runtime import RuntimeController
 
-        return RuntimeController.from_controller_file(self.cf, dt_s)
+        rc = RuntimeController.from_controller_file(self.cf, dt_s)
+        if not delayless:
+            return rc
+        r = self.cf.realization
+        nw = len(r["A"])
+        outputs = {
+            tuple(o["exponents"]): (np.asarray(o["C"]), np.asarray(o["D"])) for o in r["outputs"]
+        }
+        A = np.asarray(r["A"], dtype=float).reshape(nw, nw)
+        B = np.asarray(r["B"], dtype=float).reshape(nw, -1)
+        return RuntimeController(self.cf.K, A, B, outputs, (0.0, 0.0), dt_s)
 
 
 def unit_step_responses(ctrl: TrimController, n: int, dt_s: float) -> tuple[Array, Array]:
