@@ -149,6 +149,7 @@ def run_loop(
     estimator: Any | None = None,
     key: bytes | None = None,
     attack: Any | None = None,
+    supervisor: Any | None = None,
 ) -> LoopRun:
     """Run one closed loop end to end.
 
@@ -210,6 +211,9 @@ def run_loop(
         ``counters["attack"]``. With the scheme on only. If the radio parameters charge 802.15.4
         link-layer security (``mac_security_bytes > 0``), the plant's radio discards the
         attacker's frames (it lacks the network key).
+    supervisor : object, optional
+        Passed to the ground node (:class:`~ground.node.ground_node.GroundNode`, scheme only):
+        the switching supervisor of ch. 6, told of cycle starts and link completeness.
 
     Returns
     -------
@@ -274,6 +278,7 @@ def run_loop(
             key=key,
             sign_timestamp=1,
             estimator=estimator,
+            supervisor=supervisor,
         )
     else:
         from emulator.cosim.baseline import BaselineGround, BaselinePlantNode

@@ -28,6 +28,7 @@ from ground.cli import (
     reproduce,
     sim,
     sweep,
+    switching,
 )
 from ground.cli.errors import WncGroup
 
@@ -78,6 +79,7 @@ app.add_typer(sweep.app, name="sweep")
 app.add_typer(hil.app, name="hil")
 app.add_typer(radio.app, name="radio")
 app.add_typer(keys.app, name="keys")
+app.add_typer(switching.app, name="switching")
 app.command("flash")(flash.flash)
 app.add_typer(board.app, name="board")
 app.command("doctor")(doctor.doctor)

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -168,6 +168,12 @@ class GroundNode:
     sign_timestamp : int, optional
         First signing timestamp (10 µs units since 2015-01-01); default the wall clock, as
         MAVLink 2 asks (a fixed value makes a co-simulation's frames reproducible).
+    supervisor : object, optional
+        Told before every controller step ``supervisor.observe(t_s, cycle_start,
+        link_complete)``: whether a cycle of the command link starts at this tick and whether
+        the last released measured vector was complete with a fresh reconstruction (e.g.
+        :class:`~ground.controller.switching.supervisor.SwitchingSupervisor`, which is then also
+        the ``controller``). ``None``: nothing is told (the behaviour without switching).
     """
 
     def __init__(
@@ -183,6 +189,7 @@ class GroundNode:
         estimator: EstimatorStage | None = None,
         key: bytes | None = None,
         sign_timestamp: int | None = None,
+        supervisor: Any | None = None,
     ) -> None:
         self.cfg = cfg
         self.up_cfg, self.down_cfg = link_configs(cfg)
@@ -213,6 +220,8 @@ class GroundNode:
         if estimator is not None:
             estimator.inputs.set_key(self.key)  # it rebuilds the commands the plant verified
         self.log = GroundLog()
+        self._supervisor = supervisor
+        self._last_complete = False
 
     @property
     def time_s(self) -> float:
@@ -307,6 +316,7 @@ class GroundNode:
         if released is not None:
             cycle, t_release, flags = released
             self.log.releases.append((t, cycle, t_release, flags))
+            self._last_complete = bool(flags & RX_FLAG_COMPLETE)
             if est is not None:
                 if est.released(now, cycle, t_release, flags):
                     self._recon.push(t_release, est.values)
@@ -321,6 +331,10 @@ class GroundNode:
         else:
             psi_r = self._psi_bar
         omega = np.asarray(self._omega_fn(t), dtype=float)
+        if self._supervisor is not None:
+            unwrapped = round((t - self._t0) * self._tick_hz)
+            cycle_start = unwrapped % self.down_cfg.cycle_ticks == 0  # tx cycles start at 0
+            self._supervisor.observe(t, cycle_start, self._last_complete and not stale)
         u = self._u_bar + self._ctrl.step(psi_r - self._psi_bar, omega)
         if self._record:
             log = self.log
