@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -24,7 +25,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 WNC = str(Path(sys.executable).with_name("wnc"))
 
-#: Command prefix → (action, reason). "skip": needs hardware; "append ARGS": appended.
+#: Command prefix → (action, reason). "skip": needs hardware; "append ARGS": appended;
+#: "grid N": every ``--grid name=a:b:n`` shrunk to N points; "after PREFIX": the README command
+#: starting with PREFIX (adapted too) runs first in the same folder (it makes this one's input).
 ADAPT: dict[str, tuple[str, str]] = {
     "wnc hil run": ("skip", "needs a board on a serial port"),
     "wnc sim ": (
@@ -32,7 +35,34 @@ ADAPT: dict[str, tuple[str, str]] = {
         "the thesis run takes minutes",
     ),
     "wnc hil sim ": ("append --duration 1", "simavr lockstep at full length takes minutes"),
+    "wnc sweep quadrotor-climb": (
+        "grid 2 append --set duration_s=0.5 --workers 1",
+        "441 thesis-length co-simulations take hours",
+    ),
+    "wnc sweep plot": ("after wnc sweep quadrotor-climb", "it plots that sweep's store"),
 }
+#: Repository folders a command may read by a relative path, as in a fresh clone (read only).
+SOURCE_DIRS = ("scenarios", "firmware")
+
+
+def adapted(command: str) -> list[str]:
+    """The command's arguments after its :data:`ADAPT` rule (``pytest.skip`` for "skip")."""
+    args = shlex.split(command)
+    for prefix, (action, reason) in ADAPT.items():
+        if not command.startswith(prefix) or action.startswith("after "):
+            continue
+        if action == "skip":
+            pytest.skip(reason)
+        words = action.split()
+        if words[0] == "grid":
+            n = words[1]
+            args = [
+                re.sub(r":\d+$", f":{n}", a) if "=" in a and a.count(":") == 2 else a for a in args
+            ]
+            words = words[2:]
+        if words and words[0] == "append":
+            args += words[1:]
+    return args
 
 
 def readme_commands(text: str) -> list[str]:
@@ -57,15 +87,29 @@ def test_the_readme_has_wnc_commands() -> None:
 
 @pytest.mark.parametrize("command", COMMANDS, ids=[c[:50] for c in COMMANDS])
 def test_readme_command_runs(command: str, tmp_path: Path, strict_json) -> None:
-    args = shlex.split(command)
-    for prefix, (action, reason) in ADAPT.items():
-        if command.startswith(prefix):
-            if action == "skip":
-                pytest.skip(reason)
-            args += action.split()[1:]
+    args = adapted(command)
     (tmp_path / "build").mkdir()
     (tmp_path / "build" / "firmware").symlink_to(ROOT / "build" / "firmware")
-    env = {**os.environ, "COLUMNS": "120"}
+    for name in SOURCE_DIRS:
+        (tmp_path / name).symlink_to(ROOT / name)
+    # The link key a fresh clone's `make build` made; `wnc keys new` must make its own.
+    key = tmp_path / "keys" / "link.key"
+    key.parent.mkdir(mode=0o700)
+    if not command.startswith("wnc keys new"):
+        shutil.copy2(ROOT / "keys" / "link.key", key)
+    env = {**os.environ, "COLUMNS": "120", "WNC_KEY_FILE": str(key)}
+    for prefix, (action, _) in ADAPT.items():
+        if command.startswith(prefix) and action.startswith("after "):
+            first = next(c for c in COMMANDS if c.startswith(action[len("after ") :]))
+            pre = subprocess.run(
+                [WNC, *adapted(first)[1:]],
+                cwd=tmp_path,
+                capture_output=True,
+                text=True,
+                timeout=600,
+                env=env,
+            )
+            assert pre.returncode == 0, f"{first}\n{pre.stdout}\n{pre.stderr}"
     proc = subprocess.run(
         [WNC, *args[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=600, env=env
     )
