@@ -30,6 +30,7 @@ __all__ = [
     "LoopDesign",
     "crane_loop",
     "link_delays_s",
+    "loop_controller_file",
     "quadrotor_loop",
     "quadrotor_precompensator",
     "robot_loop",
@@ -366,4 +367,58 @@ def crane_loop(cfg: NodeConfig, zoh: bool = False) -> LoopDesign:
                 for k in ("stable_at_design_delay", "spectral_abscissa_at_design_delay", "G_order")
             },
         },
+    )
+
+
+def loop_controller_file(loop: LoopDesign, rate_hz: float) -> Any:
+    """The controller file of a scenario's loop (what ``wnc station run --controller`` reads).
+
+    ``G`` is written as coefficient arrays derived from the loop's own state-space form
+    (:meth:`~ground.controller.delay_rational.DelayRationalMatrix.from_state_space` per delay
+    term); the runtime of the file uses the realization, so a station loading it runs the same
+    controller as the co-simulation.
+
+    Parameters
+    ----------
+    loop : LoopDesign
+        The designed loop (e.g. :func:`quadrotor_loop`).
+    rate_hz : float
+        Controller tick rate (the node tick ``r_p / T_s``).
+
+    Returns
+    -------
+    ControllerFile
+    """
+    from ground.controller.controller_file import ControllerFile
+    from ground.controller.delay_rational import DelayRationalMatrix
+
+    G = None
+    for k, (C, D) in sorted(loop.outputs.items()):
+        part = DelayRationalMatrix.from_state_space(loop.A_w, loop.B_w, C, D, loop.basis_s, k)
+        G = part if G is None else G + part
+    assert G is not None  # every loop has at least one output term
+    lm = loop.lm
+    return ControllerFile(
+        plant=loop.plant,
+        tau1_s=float(loop.basis_s[0]),
+        tau2_s=float(loop.basis_s[1]),
+        actuation="tau1" if np.isclose(loop.basis_s[0], loop.tau_u_s) else "tau2",
+        rate_hz=float(rate_hz),
+        K=np.asarray(loop.K, dtype=float),
+        G=G.to_json(),
+        realization={
+            "A": np.asarray(loop.A_w).tolist(),
+            "B": np.asarray(loop.B_w).tolist(),
+            "outputs": [
+                {
+                    "exponents": [int(v) for v in k],
+                    "C": np.asarray(C).tolist(),
+                    "D": np.asarray(D).tolist(),
+                }
+                for k, (C, D) in sorted(loop.outputs.items())
+            ],
+        },
+        linear_model={"A": lm.A, "B": lm.B, "C": lm.C, "L": lm.L, "Q": lm.Q},
+        trim=loop.op.to_json(),
+        design={"source": f"scenarios.controllers ({loop.plant} loop)", **loop.info},
     )

@@ -25,8 +25,10 @@ ALLOWED: dict[str, set[str]] = {
     "ground.protocol": set(),
     "ground.controller": {"ground.protocol", "plants"},
     "ground.node": {"ground.protocol", "ground.controller"},
+    "ground.station": {"ground.protocol", "ground.controller", "ground.node"},
     "emulator.radio": set(),
-    "emulator.node": {"ground.protocol", "ground.node"},
+    # the real-time plant side shares the station's serial-port and real-time helpers
+    "emulator.node": {"ground.protocol", "ground.node", "ground.station"},
     "emulator.cosim": {
         "emulator.radio",
         "emulator.node",
@@ -43,6 +45,7 @@ ALLOWED: dict[str, set[str]] = {
         "ground.protocol",
         "ground.controller",
         "ground.node",
+        "ground.station",
         "plants",
     },
     "ground.cli": {"ground", "emulator", "hil", "plants", "scenarios"},

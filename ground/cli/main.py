@@ -10,7 +10,20 @@ from __future__ import annotations
 import typer
 
 from ground import __version__
-from ground.cli import analyze, design, flash, hil, plant, protocol, radio, reproduce, sim
+from ground.cli import (
+    analyze,
+    design,
+    flash,
+    hil,
+    node,
+    plant,
+    protocol,
+    radio,
+    report,
+    reproduce,
+    sim,
+    station,
+)
 
 app = typer.Typer(
     name="wnc",
@@ -28,6 +41,9 @@ app.add_typer(analyze.app, name="analyze")
 app.add_typer(sim.app, name="sim")
 app.add_typer(hil.app, name="hil")
 app.add_typer(radio.app, name="radio")
+app.add_typer(station.app, name="station")
+app.add_typer(node.app, name="node")
+app.command("report")(report.report)
 app.command("flash")(flash.flash)
 
 

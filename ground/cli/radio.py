@@ -80,6 +80,9 @@ def bridge(
         False, "--no-ack", help="Send without ACK request and retries (XBee MM=1)."
     ),
     as_json: bool = typer.Option(False, "--json", help="Print the counters as one JSON object."),
+    rt_priority: int = typer.Option(
+        0, "--rt-priority", help="Run the loop under SCHED_FIFO at this priority (1-99; 0 off)."
+    ),
 ) -> None:
     """Apply the 802.15.4 channel model between two serial byte streams, in real time.
 
@@ -126,7 +129,18 @@ def bridge(
                 raise BridgeError(f"PTY_A and PTY_B are the same device ({port_a})")
             ends.append(open_serial(port_a, baud))
             ends.append(open_serial(port_b, baud))
-        report = RadioBridge(config, ends[0], ends[1]).run(duration)
+        from ground.station.port import StationError
+        from ground.station.realtime import check_priority, use_realtime_priority
+
+        problem = check_priority(rt_priority)
+        if problem:
+            raise BridgeError(problem)
+        bridge_loop = RadioBridge(config, ends[0], ends[1])
+        try:
+            use_realtime_priority(rt_priority)
+        except StationError as exc:
+            raise BridgeError(str(exc)) from None
+        report = bridge_loop.run(duration)
     except BridgeError as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(code=2) from None

@@ -1,0 +1,158 @@
+"""`wnc node`: the plant side without hardware (`wnc node emulate`)."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+import typer
+
+app = typer.Typer(help="The plant side without hardware.", no_args_is_help=True)
+
+_RECORD = typer.Option(None, "--record", help="Write the plant-side run here.")
+_READY = typer.Option(
+    None, "--ready-file", help="Create this file when the real-time loop starts (scripts)."
+)
+
+
+def _fail(message: str, code: int = 2) -> typer.Exit:
+    typer.echo(f"error: {message}", err=True)
+    return typer.Exit(code=code)
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt  # the loop stops cleanly and the record is written
+
+
+def parse_trim(text: str | None) -> tuple[float, float] | None:
+    """``--trim VX,VZ`` → ``(vx, vz)`` in m/s, or None; ValueError with one sentence.
+
+    Examples
+    --------
+    >>> parse_trim("1,0")
+    (1.0, 0.0)
+    """
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        vals = tuple(float(p) for p in parts)
+    except ValueError:
+        vals = ()
+    if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"--trim must be VX,VZ in m/s (two finite numbers), got {text!r}")
+    return vals[0], vals[1]
+
+
+@app.command("emulate")
+def emulate(
+    plant: str = typer.Argument(..., help="Plant (node description firmware/config/PLANT.toml)."),
+    radio: str = typer.Option(..., "--radio", help="Radio port serial:PATH or serial:PATH:BAUD."),
+    duration: float = typer.Option(None, "--duration", help="Run time, s (default: until ^C)."),
+    record: Path = _RECORD,
+    trim: str = typer.Option(
+        None, "--trim", help="Quadrotor initial trim VX,VZ, m/s (default the plant's (1, 0))."
+    ),
+    dt: float = typer.Option(None, "--dt", help="Plant step, s (default T_s / r_p)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the summary as one JSON object."),
+    rt_priority: int = typer.Option(
+        0, "--rt-priority", help="Run the loop under SCHED_FIFO at this priority (1-99; 0 off)."
+    ),
+    ready_file: Path = _READY,
+) -> None:
+    """Run the plant model and the plant-side firmware (host build of the board main loop) in
+    real time on a radio port: the station's counterpart without hardware.
+
+    The plant is held at its trim until the first complete command cycle arrives.
+    """
+    from ground.protocol.node_config import load_node_config
+    from ground.station.port import StationError, open_radio, parse_radio
+    from ground.station.realtime import check_priority, use_realtime_priority
+
+    problem = check_priority(rt_priority)
+    if problem:
+        raise _fail(problem)
+
+    if duration is not None and not (math.isfinite(duration) and duration > 0.0):
+        raise _fail(f"--duration must be a finite number of seconds > 0 (got {duration})")
+    try:
+        vxz = parse_trim(trim)
+    except ValueError as exc:
+        raise _fail(str(exc)) from None
+    from plants.registry import get_plant
+
+    try:
+        model = get_plant(plant)
+        cfg = load_node_config(plant)
+    except (KeyError, ValueError, FileNotFoundError):
+        raise _fail(f"PLANT must be a plant with a node description, got {plant!r}") from None
+    if vxz is not None and plant != "quadrotor":
+        raise _fail("--trim VX,VZ applies to the quadrotor only")
+    step = cfg.sub_s if dt is None else dt
+    if not (math.isfinite(step) and 0.0 < step <= cfg.sub_s):
+        raise _fail(f"--dt must be > 0 and at most T_s / r_p = {cfg.sub_s:g} s (got {dt})")
+    op = model.trim(*vxz) if vxz is not None else model.trim()
+    from emulator.node.realtime import RealtimePlantSide, plant_record
+
+    try:
+        path, baud = parse_radio(radio)
+        port = open_radio(path, baud)
+    except StationError as exc:
+        raise _fail(str(exc)) from None
+    try:
+        try:
+            side = RealtimePlantSide(cfg, model, op.x, step, port.fd)
+        except ValueError as exc:
+            raise _fail(str(exc)) from None
+        except ImportError as exc:
+            raise _fail(str(exc), 1) from None
+        signal.signal(signal.SIGTERM, _on_sigterm)
+        try:
+            use_realtime_priority(rt_priority)
+        except StationError as exc:
+            raise _fail(str(exc), 1) from None
+        if ready_file is not None:
+            ready_file.write_text(f"{path}\n")
+        rec = side.run(duration)
+    finally:
+        port.close()
+    arrays = plant_record(rec, cfg)
+    summary = {
+        "plant": plant,
+        "stop": rec.stop,
+        "ticks": len(rec.t),
+        "t0_monotonic_s": rec.t0_monotonic_s,
+        "t_release_s": rec.t_release_s,
+        "uplink_frames": len(rec.up_frames),
+        "bytes_in": rec.bytes_in,
+        "safe_at_end": bool(rec.safe[-1]) if rec.safe else True,
+        "released_command_cycles": int(rec.released[-1]) if rec.released else 0,
+        "incomplete_command_cycles": int(rec.incomplete[-1]) if rec.incomplete else 0,
+        "dt_s": step,
+        "state_names": list(model.state_names),
+    }
+    if record is not None:
+        from emulator.cosim.output import write_run
+
+        cols: dict[str, Any] = {"t_s": arrays["t"]}
+        for i, n in enumerate(model.state_names):
+            cols[n] = arrays["x"][:, i]
+        for i, c in enumerate(cfg.commands):
+            cols[c.name] = arrays["u_applied"][:, i]
+        write_run(record, {"scenario": "node-emulate", **summary}, arrays, cols)
+    if as_json:
+        sys.stdout.write(json.dumps(summary, allow_nan=False) + "\n")
+    else:
+        typer.echo(
+            f"{plant}: {summary['ticks']} ticks, stop: {rec.stop}, command cycles "
+            f"{summary['released_command_cycles']} released / "
+            f"{summary['incomplete_command_cycles']} incomplete, "
+            f"{'safe' if summary['safe_at_end'] else 'commanded'} at the end",
+            err=True,
+        )
+    if rec.stop == "radio port closed":
+        raise _fail(f"the plant side stopped because the radio port {path} was closed", 1)

@@ -1,0 +1,166 @@
+"""The station's inputs: node description and controller file, checked against each other.
+
+The station runs the controller file's runtime on the node's link: the file must be for the
+same plant, with one feedback row per command and one column per measured signal, tick at the
+node tick ``T_s / r_p``, and be designed for the delays the link produces
+(``τ = 3(n_s+1)T_s`` per direction, :func:`ground.protocol.core.delay`). Each mismatch is one
+sentence naming both values.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ground.protocol.node_config import NodeConfig
+from ground.station.port import StationError
+
+__all__ = ["StationInputs", "check_match", "load_inputs"]
+
+#: Relative tolerance of "the same rate" and "the same delay".
+_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class StationInputs:
+    """A node description with a controller that fits it.
+
+    Attributes
+    ----------
+    cfg : NodeConfig
+        Node description.
+    controller_file : ControllerFile
+        The loaded controller file.
+    psi_bar, u_bar : ndarray
+        Operating point of the measured signals and commands (the file's trim; zeros for a
+        printed model without trim).
+    n_omega : int
+        Number of external command channels ``ω`` (rows of the design model's ``C``).
+    name : str
+        What the telemetry calls the controller (file stem).
+    """
+
+    cfg: NodeConfig
+    controller_file: Any
+    psi_bar: NDArray[np.float64]
+    u_bar: NDArray[np.float64]
+    n_omega: int
+    name: str
+
+
+def _link_delays_s(cfg: NodeConfig) -> tuple[float, float]:
+    from ground.protocol.core import Mode, delay
+
+    tau_u = delay(len(cfg.commands), cfg.slot_s, cfg.repeats, Mode.DQI).tau_s
+    tau_psi = delay(len(cfg.measured), cfg.slot_s, cfg.repeats, Mode.DQI).tau_s
+    return tau_u, tau_psi
+
+
+def _close(a: float, b: float) -> bool:
+    return math.isclose(a, b, rel_tol=_RTOL, abs_tol=1e-12)
+
+
+def check_match(cfg: NodeConfig, cf: Any, where: str) -> tuple[NDArray[np.float64], ...]:
+    """Check that controller file ``cf`` fits node description ``cfg``.
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        Node description.
+    cf : ControllerFile
+        Loaded controller file.
+    where : str
+        The controller file's path, for messages.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(psi_bar, u_bar)`` of the file's trim.
+
+    Raises
+    ------
+    StationError
+        On the first mismatch (plant, signal counts, tick rate, delays, trim lengths).
+    """
+    n_psi, n_u = len(cfg.measured), len(cfg.commands)
+    if cf.plant != cfg.plant:
+        raise StationError(f"{where} is for plant {cf.plant!r}, the node for {cfg.plant!r}")
+    m, q = np.asarray(cf.K).shape
+    if (m, q) != (n_u, n_psi):
+        raise StationError(
+            f"{where} has a {m}x{q} feedback K but the node has {n_u} commands and "
+            f"{n_psi} measured signals"
+        )
+    if not _close(cf.rate_hz * cfg.sub_s, 1.0):
+        raise StationError(
+            f"{where} ticks at {cf.rate_hz:g} Hz but the node ticks at r_p/T_s = "
+            f"{1.0 / cfg.sub_s:g} Hz (T_s = {cfg.slot_s:g} s, r_p = {cfg.repeats})"
+        )
+    tau_u, tau_psi = _link_delays_s(cfg)
+    if cf.actuation == "tau1":
+        got_u, got_psi = cf.tau1_s, cf.tau2_s
+    else:
+        got_u, got_psi = cf.tau2_s, cf.tau1_s
+    if not (_close(got_u, tau_u) and _close(got_psi, tau_psi)):
+        raise StationError(
+            f"{where} was designed for delays tau_u = {got_u * 1e3:g} ms, tau_psi = "
+            f"{got_psi * 1e3:g} ms but the node's link gives {tau_u * 1e3:g} ms and "
+            f"{tau_psi * 1e3:g} ms"
+        )
+    trim = cf.trim or {}
+    psi_bar = np.asarray(trim.get("psi", np.zeros(n_psi)), dtype=float).reshape(-1)
+    u_bar = np.asarray(trim.get("u", np.zeros(n_u)), dtype=float).reshape(-1)
+    if psi_bar.size != n_psi or u_bar.size != n_u or not np.all(np.isfinite(psi_bar)):
+        raise StationError(
+            f"{where}: the trim has {psi_bar.size} measured and {u_bar.size} command values, "
+            f"the node {n_psi} and {n_u}"
+        )
+    if not np.all(np.isfinite(u_bar)):
+        raise StationError(f"{where}: the trim's commands are not finite")
+    return psi_bar, u_bar
+
+
+def load_inputs(node_path: str, controller_path: str) -> StationInputs:
+    """Load the node description and the controller file and check them against each other.
+
+    Parameters
+    ----------
+    node_path : str
+        ``--node``: a node description TOML (or a plant name of ``firmware/config``).
+    controller_path : str
+        ``--controller``: a controller file (``wnc-controller`` JSON).
+
+    Returns
+    -------
+    StationInputs
+
+    Raises
+    ------
+    StationError
+        On an unreadable or invalid file, or a mismatch (:func:`check_match`).
+    """
+    import tomllib
+
+    from ground.controller.controller_file import ControllerFileError, load
+    from ground.protocol.node_config import load_node_config
+
+    try:
+        cfg = load_node_config(node_path)
+    except FileNotFoundError:
+        raise StationError(f"node description {node_path} does not exist") from None
+    except (ValueError, KeyError, TypeError, tomllib.TOMLDecodeError, OSError) as exc:
+        raise StationError(f"node description {node_path} is invalid ({exc})") from None
+    try:
+        cf = load(controller_path)
+    except ControllerFileError as exc:
+        raise StationError(f"controller file {exc}") from None
+    except OSError as exc:
+        raise StationError(f"cannot read controller file {controller_path}: {exc}") from None
+    psi_bar, u_bar = check_match(cfg, cf, controller_path)
+    n_omega = int(np.asarray(cf.linear_model["C"]).shape[0])
+    return StationInputs(cfg, cf, psi_bar, u_bar, n_omega, Path(controller_path).stem)

@@ -1,0 +1,110 @@
+"""`wnc station run` / `wnc node emulate` input checks: each bad input is one sentence on
+stderr and exit 2, before any real-time work (ground/station/inputs.py, port.py)."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import serial
+from typer.testing import CliRunner
+
+from ground.cli.main import app
+from ground.station.port import StationError, parse_radio
+
+
+@pytest.fixture()
+def pty_path() -> Iterator[str]:
+    m, s = os.openpty()
+    yield os.ttyname(s)
+    os.close(m)
+    os.close(s)
+
+
+def _bad(args: list[str], code: int = 2) -> str:
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == code, result.output
+    assert "Traceback" not in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1, result.output
+    assert lines[0].startswith("error: ")
+    return lines[0]
+
+
+def _station(controller: Path, radio: str, *extra: str, node: str = "quadrotor") -> list[str]:
+    return ["station", "run", "--node", node, "--controller", str(controller), "--radio", radio,
+            "--duration", "1", *extra]  # fmt: skip
+
+
+def _edited(src: Path, tmp_path: Path, **changes: object) -> Path:
+    data = json.loads(src.read_text())
+    data.update(changes)
+    out = tmp_path / "edited.json"
+    out.write_text(json.dumps(data))
+    return out
+
+
+def test_parse_radio() -> None:
+    assert parse_radio("serial:/dev/ttyUSB0:115200") == ("/dev/ttyUSB0", 115200)
+    for bad in ("xbee:/dev/ttyUSB0", "serial:", "serial:/dev/x:fast", "serial:/dev/x:0", "/dev/x"):
+        with pytest.raises(StationError):
+            parse_radio(bad)
+
+
+def test_missing_and_busy_ports(climb_controller: Path, pty_path: str, tmp_path: Path) -> None:
+    assert "does not exist" in _bad(_station(climb_controller, "serial:/dev/no-such-tty"))
+    regular = tmp_path / "file"
+    regular.write_text("x")
+    assert "not a serial device" in _bad(_station(climb_controller, f"serial:{regular}"))
+    holder = serial.Serial(pty_path, exclusive=True)  # another program has the port
+    try:
+        assert "busy" in _bad(_station(climb_controller, f"serial:{pty_path}"))
+    finally:
+        holder.close()
+
+
+def test_node_and_controller_that_do_not_match(
+    climb_controller: Path, pty_path: str, tmp_path: Path
+) -> None:
+    radio = f"serial:{pty_path}"
+    msg = _bad(_station(_edited(climb_controller, tmp_path, rate_hz=100.0), radio))
+    assert "ticks at 100 Hz" in msg and "200 Hz" in msg
+    msg = _bad(_station(_edited(climb_controller, tmp_path, tau1_s=0.12), radio))
+    assert "designed for delays" in msg and "90 ms" in msg
+    # the same controller for a node with other signal counts (the crane: 5 measured, 3 commands)
+    msg = _bad(_station(_edited(climb_controller, tmp_path, plant="crane"), radio, node="crane"))
+    assert "2x6 feedback K" in msg and "3 commands" in msg and "5 measured" in msg
+    assert "for plant 'quadrotor'" in _bad(_station(climb_controller, radio, node="crane"))
+    bad_json = tmp_path / "bad.json"
+    bad_json.write_text("{")
+    assert "not valid JSON" in _bad(_station(bad_json, radio))
+    missing = str(tmp_path / "n.toml")
+    assert "does not exist" in _bad(_station(climb_controller, radio, node=missing))
+
+
+def test_bad_options(climb_controller: Path, pty_path: str) -> None:
+    radio = f"serial:{pty_path}"
+    assert "--duration" in _bad(_station(climb_controller, radio, "--duration", "-2"))
+    assert "--duration" in _bad(_station(climb_controller, radio, "--duration", "nan"))
+    assert "--late-bound-ms" in _bad(_station(climb_controller, radio, "--late-bound-ms", "0"))
+    assert "--link-loss-cycles" in _bad(
+        _station(climb_controller, radio, "--link-loss-cycles", "0")
+    )
+    assert "--name" in _bad(_station(climb_controller, radio, "--name", "a/b"))
+    assert "--profile" in _bad(_station(climb_controller, radio, "--profile", "loop"))
+    assert "--rt-priority" in _bad(_station(climb_controller, radio, "--rt-priority", "100"))
+
+
+def test_node_emulate_bad_input(pty_path: str) -> None:
+    radio = f"serial:{pty_path}"
+    assert "PLANT" in _bad(["node", "emulate", "blimp", "--radio", radio])
+    assert "--trim" in _bad(["node", "emulate", "quadrotor", "--radio", radio, "--trim", "1"])
+    assert "--dt" in _bad(["node", "emulate", "quadrotor", "--radio", radio, "--dt", "0.007"])
+    assert "does not exist" in _bad(["node", "emulate", "quadrotor", "--radio", "serial:/dev/nx"])
+    assert "--duration" in _bad(
+        ["node", "emulate", "quadrotor", "--radio", radio, "--duration", "0"]
+    )
