@@ -87,6 +87,14 @@ def _wait_file(path: Path, proc: subprocess.Popen[Any], what: str) -> None:
         time.sleep(0.05)
 
 
+def _wait_text(path: Path, text: str, proc: subprocess.Popen[Any], timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.poll() is None:
+        if path.exists() and text in path.read_text(errors="replace"):
+            return
+        time.sleep(0.05)
+
+
 def launch(
     out_dir: Path,
     controller: Path,
@@ -162,7 +170,13 @@ def launch(
             ),
             stdout=st_out, stderr=st_err, env=env,
         )  # fmt: skip
-        codes = {"station": procs["station"].wait(timeout=duration_s + _START_TIMEOUT_S)}
+        # node and bridge stop as soon as the station's loop has (not after its record is
+        # written, while the bridge would queue frames for nobody and count them late)
+        _wait_text(out_dir / "station.err", "station: loop stopped", procs["station"],
+                   duration_s + _START_TIMEOUT_S)  # fmt: skip
+        for name in ("node", "bridge"):
+            procs[name].terminate()
+        codes = {"station": procs["station"].wait(timeout=_START_TIMEOUT_S)}
         for name in ("node", "bridge"):
             procs[name].terminate()  # SIGTERM: both stop cleanly and write their reports
             codes[name] = procs[name].wait(timeout=_START_TIMEOUT_S)
@@ -245,12 +259,13 @@ def analyse(run_dir: Path, sim: dict[str, Array] | None = None) -> dict[str, Any
     down_samples = cycle_sample_times(
         _frames(st["down_frame_t"], st["down_frame_len"], st["down_frame_bytes"], st_shift)
     )
-    rel_down = []
-    prev_rel = prev_inc = 0
-    for t, rel, inc in zip(nd["t"], nd["released"], nd["incomplete"], strict=True):
-        if rel > prev_rel:
-            rel_down.append((float(t) + nd_shift, int(rel) - 1, None, int(inc) == prev_inc))
-        prev_rel, prev_inc = int(rel), int(inc)
+    # command releases by cycle number, complete unless the node's incomplete counter moved
+    t_inc = {float(t) for t, a, b in zip(nd["t"][1:], nd["incomplete"][1:], nd["incomplete"][:-1],
+                                         strict=True) if a > b}  # fmt: skip
+    rel_down = [
+        (float(t) + nd_shift, int(c), float(r) + nd_shift, float(t) not in t_inc)
+        for t, c, r in nd["releases"]
+    ]
     rel_down = [r for r in rel_down if r[0] <= t_end]
     down = link_report(down_samples, rel_down, down_cycle, cfg.sub_s, 2, t_from_s=t_from)
     delays, _ = split_samples({"uplink": up, "downlink": down})

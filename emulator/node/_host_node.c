@@ -23,6 +23,9 @@ void wncn_counters(const wncn_node_t *n, wncn_counters_t *out) {
     out->tx_frames = app->tx.cnt.frames_sent;
     out->safe_entries = app->cnt.safe_entries;
     out->ticks = app->cnt.ticks;
+    /* after releasing cycle c the receiver collects cur = c + 1; R_c = (c + 1) C + est + guard */
+    out->last_cycle = app->rx.cur - 1u;
+    out->last_release_ticks = app->rx.cur * app->rx.cycle_ticks + app->rx.est + app->rx.guard_ticks;
 }
 
 int wncn_init(wncn_node_t *n, uint8_t shared_uart, uint32_t now) {

@@ -21,6 +21,8 @@ typedef struct wncn_node {
 typedef struct wncn_counters {
     uint32_t released, incomplete, no_done, frames_ok, duplicates, late, bad_crc;
     uint32_t tx_frames, safe_entries, ticks;
+    /* the command receiver's last release: cycle and scheduled instant R_c (ticks, wnc_rx.h) */
+    uint32_t last_cycle, last_release_ticks;
 } wncn_counters_t;
 
 /**

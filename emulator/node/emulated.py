@@ -162,6 +162,27 @@ class EmulatedNode:
             )
         return self._status
 
+    def last_release(self) -> tuple[int, float]:
+        """Cycle and scheduled release instant of the command receiver's last release.
+
+        From the firmware receiver's state (copied out by ``wncn_counters``, ``_host_node.c``:
+        after releasing cycle ``c`` it collects ``c + 1``; ``R_c = (c + 1)·C + est + guard``), so
+        a plant-side record gives the command link's delays to better than a tick, by cycle.
+
+        Returns
+        -------
+        tuple of (int, float)
+            Cycle number (mod 2^32) and ``R_c`` as a timeline instant, s (the one nearest to the
+            node's present instant). Meaningful once ``released()`` > 0.
+        """
+        self._lib.wncn_counters(self._node, self._cnt)
+        r_ticks = int(self._cnt.last_release_ticks)
+        now = self._ticks(self._t)
+        d = (r_ticks - now) % _TICK_MOD
+        if d >= _TICK_MOD // 2:
+            d -= _TICK_MOD
+        return int(self._cnt.last_cycle), self._t + d / self._scale
+
     def released(self) -> int:
         """Command cycles released so far (``counters()["released"]`` without building a dict;
         the co-simulation engine polls it every tick)."""

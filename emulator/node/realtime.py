@@ -79,6 +79,9 @@ class PlantSideRun:
         Actuator values applied from each tick on.
     released, incomplete : list of int
         The board's released and incomplete command-cycle counters after each tick.
+    releases : list of (float, int, float)
+        Per command release: tick instant, cycle, scheduled release instant ``R_c``
+        (:meth:`~emulator.node.emulated.EmulatedNode.last_release`).
     safe : list of bool
         The board held its safe values after the tick.
     up_frames : list of (float, bytes)
@@ -100,6 +103,7 @@ class PlantSideRun:
     u: list[tuple[float, ...]] = field(default_factory=list)
     released: list[int] = field(default_factory=list)
     incomplete: list[int] = field(default_factory=list)
+    releases: list[tuple[float, int, float]] = field(default_factory=list)
     safe: list[bool] = field(default_factory=list)
     up_frames: list[tuple[float, bytes]] = field(default_factory=list)
     lateness_s: list[float] = field(default_factory=list)
@@ -245,6 +249,9 @@ class RealtimePlantSide:
         status = out.status
         safe = bool(status.safe) if status is not None else True
         released = node.released()
+        if released != (rec.released[-1] if rec.released else 0):
+            cycle, t_sched = node.last_release()
+            rec.releases.append((out.actuators[-1][0], cycle, t_sched))
         incomplete = status.incomplete if status is not None else 0
         n_run = len(out.actuators)
         for t_a, vals in out.actuators:
@@ -290,8 +297,9 @@ def plant_record(rec: PlantSideRun, cfg: NodeConfig) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``t``, ``x``, ``u_applied``, ``released``, ``incomplete``, ``safe``, ``lateness_s`` and the
-        uplink frames (``up_frame_t``, ``up_frame_len``, ``up_frame_bytes``).
+        ``t``, ``x``, ``u_applied``, ``released``, ``incomplete``, ``safe``, ``lateness_s``,
+        ``releases`` (rows: tick instant, cycle, scheduled release instant) and the uplink
+        frames (``up_frame_t``, ``up_frame_len``, ``up_frame_bytes``).
     """
     n = len(rec.t)
     nx = rec.x[0].size if n else 0
@@ -304,6 +312,7 @@ def plant_record(rec: PlantSideRun, cfg: NodeConfig) -> dict[str, Any]:
         "incomplete": np.asarray(rec.incomplete, dtype=np.int64),
         "safe": np.asarray(rec.safe, dtype=bool),
         "lateness_s": np.asarray(rec.lateness_s, dtype=float),
+        "releases": np.asarray(rec.releases, dtype=float).reshape(len(rec.releases), 3),
         "up_frame_t": np.asarray([f[0] for f in frames], dtype=float),
         "up_frame_len": np.asarray([len(f[1]) for f in frames], dtype=np.int64),
         "up_frame_bytes": np.frombuffer(b"".join(f[1] for f in frames), dtype=np.uint8),

@@ -8,6 +8,7 @@ import math
 import re
 import signal
 import sys
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,10 @@ PROFILES = ("quadrotor-climb",)
 _NAME_RE = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 _RECORD = typer.Option(None, "--record", help="Write the run to this folder.")
 _OUT = typer.Option(..., "--out", help="Controller file to write (JSON).")
+_ZLISTEN = typer.Option(
+    None, "--zenoh-listen", help="zenoh endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeat)."
+)
+_ZCONNECT = typer.Option(None, "--zenoh-connect", help="zenoh endpoint to connect to (repeatable).")
 
 
 def _fail(message: str, code: int = 2) -> typer.Exit:
@@ -144,6 +149,8 @@ def run(
     rt_priority: int = typer.Option(
         0, "--rt-priority", help="Run the loop under SCHED_FIFO at this priority (1-99; 0 off)."
     ),
+    zenoh_listen: list[str] = _ZLISTEN,
+    zenoh_connect: list[str] = _ZCONNECT,
 ) -> None:
     """Run the ground node in real time: receive, reconstruct, control, transmit.
 
@@ -181,12 +188,22 @@ def run(
             release_s=release,
         )
         outputs.append(JsonLines() if json_lines else StderrEvents())
+        commands: deque[dict[str, Any]] = deque()
+        if zenoh_listen or zenoh_connect:
+            from ground.station.bus import ZenohBus, open_session
+            from ground.station.inputs import summary
+
+            try:
+                session = open_session(zenoh_listen or [], zenoh_connect or [])
+            except ValueError as exc:
+                raise _fail(str(exc)) from None
+            outputs.append(ZenohBus(session, name, summary(inputs, name), commands, inputs.n_omega))
         if record is not None:
             from ground.station.record import EventLog
 
             outputs.append(EventLog(record))
         signal.signal(signal.SIGTERM, _on_sigterm)
-        station = Station(inputs, ctrl, port.fd, opts, outputs)
+        station = Station(inputs, ctrl, port.fd, opts, outputs, commands)
         try:
             use_realtime_priority(rt_priority)
         except StationError as exc:
@@ -196,6 +213,7 @@ def run(
         port.close()
         for out in outputs:
             out.close()
+    typer.echo(f"station: loop stopped ({result.stop}); writing the record", err=True)
     from ground.station.record import run_record
 
     metrics, arrays, cols = run_record(result, opts, inputs.name, duration)

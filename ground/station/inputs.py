@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from ground.protocol.node_config import NodeConfig
 from ground.station.port import StationError
 
-__all__ = ["StationInputs", "check_match", "load_inputs"]
+__all__ = ["StationInputs", "check_match", "load_inputs", "summary"]
 
 #: Relative tolerance of "the same rate" and "the same delay".
 _RTOL = 1e-6
@@ -164,3 +164,43 @@ def load_inputs(node_path: str, controller_path: str) -> StationInputs:
     psi_bar, u_bar = check_match(cfg, cf, controller_path)
     n_omega = int(np.asarray(cf.linear_model["C"]).shape[0])
     return StationInputs(cfg, cf, psi_bar, u_bar, n_omega, Path(controller_path).stem)
+
+
+def summary(inputs: StationInputs, node_name: str) -> dict[str, Any]:
+    """The node description and controller summary (what ``wnc/<node>/config`` answers).
+
+    Parameters
+    ----------
+    inputs : StationInputs
+        The checked inputs.
+    node_name : str
+        The station's node name.
+
+    Returns
+    -------
+    dict
+        JSON-able: names and units of the signals, link timing, controller delays and trim.
+    """
+    cfg, cf = inputs.cfg, inputs.controller_file
+    return {
+        "node": node_name,
+        "plant": cfg.plant,
+        "measured": [{"name": s.name, "unit": s.unit} for s in cfg.measured],
+        "commands": [
+            {"name": c.name, "unit": c.unit, "min": c.min, "max": c.max, "safe": c.safe}
+            for c in cfg.commands
+        ],
+        "slot_s": cfg.slot_s,
+        "repeats": cfg.repeats,
+        "tick_s": cfg.sub_s,
+        "controller": {
+            "name": inputs.name,
+            "rate_hz": cf.rate_hz,
+            "tau1_s": cf.tau1_s,
+            "tau2_s": cf.tau2_s,
+            "actuation": cf.actuation,
+            "n_omega": inputs.n_omega,
+            "psi_bar": inputs.psi_bar.tolist(),
+            "u_bar": inputs.u_bar.tolist(),
+        },
+    }

@@ -268,8 +268,10 @@ class Station:
                             }
                         ],
                     )
+            elif "invalid" in cmd:
+                self._emit(run, [_ev(t_s, "bad_command", f"command rejected: {cmd['invalid']}")])
             elif "omega" in cmd:
-                self._omega_ext[:] = cmd["omega"]  # checked by the receiver of the command
+                self._omega_ext[:] = cmd["omega"]  # length and values checked on receipt
                 self._emit(
                     run,
                     [
