@@ -151,6 +151,12 @@ def run(
     ),
     zenoh_listen: list[str] = _ZLISTEN,
     zenoh_connect: list[str] = _ZCONNECT,
+    mavlink: str = typer.Option(
+        None, "--mavlink", help="MAVLink telemetry to ground control: udpout:HOST:PORT."
+    ),
+    mavlink_rate: float = typer.Option(
+        10.0, "--mavlink-rate", help="Rate of the NAMED_VALUE_FLOAT messages, Hz (0-50)."
+    ),
 ) -> None:
     """Run the ground node in real time: receive, reconstruct, control, transmit.
 
@@ -162,6 +168,15 @@ def run(
 
     problem = check_options(duration, late_bound_ms, link_loss_cycles, release, name, profile)
     problem = problem or check_priority(rt_priority)
+    if not problem and not (math.isfinite(mavlink_rate) and 0.0 < mavlink_rate <= 50.0):
+        problem = f"--mavlink-rate must be > 0 and at most 50 Hz (got {mavlink_rate})"
+    if not problem and mavlink is not None:
+        from ground.station.mavlink_out import parse_udpout
+
+        try:
+            parse_udpout(mavlink)
+        except ValueError as exc:
+            problem = str(exc)
     if problem:
         raise _fail(problem)
     from ground.controller.runtime import RuntimeController
@@ -189,6 +204,21 @@ def run(
         )
         outputs.append(JsonLines() if json_lines else StderrEvents())
         commands: deque[dict[str, Any]] = deque()
+        if mavlink is not None:
+            from ground.station.mavlink_out import MavlinkOut
+
+            cfg = inputs.cfg
+            outputs.append(
+                MavlinkOut(
+                    mavlink,
+                    cfg.plant,
+                    [s.name for s in cfg.measured],
+                    [c.name for c in cfg.commands],
+                    cfg.sysid,
+                    cfg.compid,
+                    mavlink_rate,
+                )
+            )
         if zenoh_listen or zenoh_connect:
             from ground.station.bus import ZenohBus, open_session
             from ground.station.inputs import summary

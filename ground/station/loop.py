@@ -300,6 +300,7 @@ class Station:
             "delay_up_s": None,
             "delay_down_s": None,
             "incomplete_up": link.incomplete,
+            "complete": link.complete,
             "incomplete_down": None,
             "tick_late_p99_s": p99,
             "late_ticks": run.late_ticks,

@@ -97,6 +97,8 @@ def test_bad_options(climb_controller: Path, pty_path: str) -> None:
     assert "--name" in _bad(_station(climb_controller, radio, "--name", "a/b"))
     assert "--profile" in _bad(_station(climb_controller, radio, "--profile", "loop"))
     assert "--rt-priority" in _bad(_station(climb_controller, radio, "--rt-priority", "100"))
+    assert "udpout:HOST:PORT" in _bad(_station(climb_controller, radio, "--mavlink", "udpin:h:1"))
+    assert "--mavlink-rate" in _bad(_station(climb_controller, radio, "--mavlink-rate", "0"))
 
 
 def test_node_emulate_bad_input(pty_path: str) -> None:
