@@ -177,8 +177,7 @@ def launch(
         for name in ("node", "bridge"):
             procs[name].terminate()
         codes = {"station": procs["station"].wait(timeout=_START_TIMEOUT_S)}
-        for name in ("node", "bridge"):
-            procs[name].terminate()  # SIGTERM: both stop cleanly and write their reports
+        for name in ("node", "bridge"):  # SIGTERM sent above: both stop and report
             codes[name] = procs[name].wait(timeout=_START_TIMEOUT_S)
         assert bridge.stdout is not None
         text = bridge.stdout.read()
