@@ -202,7 +202,17 @@ def run(
             omega_profile=_profile(profile),
             release_s=release,
         )
-        outputs.append(JsonLines() if json_lines else StderrEvents())
+        if json_lines:
+            outputs.append(JsonLines())
+        elif sys.stderr.isatty():
+            from ground.station.console import ConsoleView
+
+            cfg0 = inputs.cfg
+            outputs.append(
+                ConsoleView([m.name for m in cfg0.measured], [c.name for c in cfg0.commands])
+            )
+        else:
+            outputs.append(StderrEvents())
         commands: deque[dict[str, Any]] = deque()
         if mavlink is not None:
             from ground.station.mavlink_out import MavlinkOut
