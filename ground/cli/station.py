@@ -261,10 +261,10 @@ def run(
         from emulator.cosim.output import write_run
 
         write_run(record, metrics, arrays, cols)
-    summary = {k: metrics[k] for k in ("stop", "ticks", "lateness", "tick_cost", "late_ticks")}
-    summary["link"] = metrics["link"]
+    brief = {k: metrics[k] for k in ("stop", "ticks", "lateness", "tick_cost", "late_ticks")}
+    brief["link"] = metrics["link"]
     if json_lines:
-        sys.stdout.write(json.dumps({"summary": summary}, allow_nan=False) + "\n")
+        sys.stdout.write(json.dumps({"summary": brief}, allow_nan=False) + "\n")
     else:
         _print_summary(metrics)
     if result.stop == "radio port closed":

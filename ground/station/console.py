@@ -38,7 +38,7 @@ class ConsoleView:
         self._events: deque[str] = deque(maxlen=_EVENTS_SHOWN)
         self._next_s = 0.0
         self._last: dict[str, Any] | None = None
-        self._live = Live(console=console or Console(stderr=True), auto_refresh=False)
+        self._live: Any = Live(console=console or Console(stderr=True), auto_refresh=False)
         self._live.start()
 
     def _table(self) -> Any:

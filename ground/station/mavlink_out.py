@@ -99,7 +99,7 @@ class MavlinkOut:
         compid: int,
         rate_hz: float = 10.0,
     ) -> None:
-        from pymavlink import mavutil
+        from pymavlink import mavutil  # type: ignore[import-untyped]  # (no stubs, no py.typed)
 
         self._mavutil = mavutil
         self._conn: Any = mavutil.mavlink_connection(

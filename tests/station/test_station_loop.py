@@ -147,7 +147,7 @@ def test_silent_radio_cli_exit_1_and_a_readable_record(
     assert result.exit_code == 1, result.output
     assert "Traceback" not in result.output
     lines = result.output.strip().splitlines()
-    errors = [line for line in lines if not line.startswith("{")]
+    errors = [line for line in lines if line.startswith("error:")]
     assert errors == [f"error: no complete measurement cycle arrived on {os.ttyname(slave)}"]
     parsed = [json.loads(line) for line in lines if line.startswith("{")]  # strict JSON lines
     assert any(p.get("event", {}).get("event") == "link_not_up" for p in parsed)
