@@ -17,11 +17,12 @@ import numpy as np
 import pytest
 
 from ground.controller.runtime import RuntimeController
-from ground.station.bus import ZenohBus, check_command, open_session
 from ground.station.inputs import load_inputs, summary
 from ground.station.loop import Station, StationOptions
 
-zenoh = pytest.importorskip("zenoh")
+# zenoh and the bus are imported inside the tests: loading zenoh's runtime at collection, in
+# the whole suite's process, coincided with 0.1-0.45 s stalls of the HIL real-time tests that
+# run before these (tests/hil/test_serial_bridge.py, test_can_bench.py).
 
 FIELDS = ("t_s", "y", "u", "delay_up_s", "delay_down_s", "incomplete_up", "incomplete_down",
           "tick_late_p99_s", "controller")  # fmt: skip
@@ -34,6 +35,8 @@ def _free_port() -> int:
 
 
 def test_check_command() -> None:
+    from ground.station.bus import check_command
+
     assert check_command(b'{"stop": true}', 2) == {"stop": True}
     assert check_command(b'{"omega": [1, 2.5]}', 2) == {"omega": [1.0, 2.5]}
     for bad in (b"[1]", b"not json", b'{"omega": [1, NaN]}', b'{"omega": [1, true]}',
@@ -42,7 +45,9 @@ def test_check_command() -> None:
 
 
 def test_bus_telemetry_command_stop_config_and_two_names(climb_controller: Path) -> None:
+    pytest.importorskip("zenoh")
     from emulator.node.realtime import RealtimePlantSide
+    from ground.station.bus import ZenohBus, open_session
     from plants.registry import get_plant
 
     inputs = load_inputs("quadrotor", str(climb_controller))

@@ -9,9 +9,11 @@ import socket
 import time
 
 import pytest
-from pymavlink import mavutil
 
-from ground.station.mavlink_out import MavlinkOut, parse_udpout
+from ground.station.mavlink_out import parse_udpout
+
+# pymavlink's mavutil (the whole common dialect) is imported inside the test, not at
+# collection, as zenoh in test_bus.py.
 
 MEASURED = ["theta_rad", "vx_m_s", "vz_m_s", "q_rad_s", "omega_f_rad_s", "omega_r_rad_s"]
 COMMANDS = ["V_f_V", "V_r_V"]
@@ -30,6 +32,10 @@ def _telemetry(t: float, link: str = "up") -> dict:
 
 
 def test_udpin_client_sees_heartbeat_values_and_statustext() -> None:
+    from pymavlink import mavutil
+
+    from ground.station.mavlink_out import MavlinkOut
+
     port = _free_udp_port()
     client = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
     out = MavlinkOut(f"udpout:127.0.0.1:{port}", "quadrotor", MEASURED, COMMANDS, 1, 1, 10.0)
