@@ -21,9 +21,10 @@ typedef struct wncn_node {
 typedef struct wncn_counters {
     uint32_t released, incomplete, no_done, frames_ok, duplicates, late, bad_crc;
     uint32_t tx_frames, safe_entries, ticks;
-    uint32_t rx_cycle; /* not a counter: the cycle the command receiver collects (next to release) */
     uint32_t bad_signature; /* command frames refused by the signature/replay check */
     uint32_t signing;       /* 1 while signed commands are required (wncn_set_key) */
+    /* the command receiver's last release: cycle and scheduled instant R_c (ticks, wnc_rx.h) */
+    uint32_t last_cycle, last_release_ticks;
 } wncn_counters_t;
 
 /**

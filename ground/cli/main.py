@@ -22,11 +22,14 @@ from ground.cli import (
     flash,
     hil,
     keys,
+    node,
     plant,
     protocol,
     radio,
+    report,
     reproduce,
     sim,
+    station,
     sweep,
     switching,
 )
@@ -80,6 +83,9 @@ app.add_typer(hil.app, name="hil")
 app.add_typer(radio.app, name="radio")
 app.add_typer(keys.app, name="keys")
 app.add_typer(switching.app, name="switching")
+app.add_typer(station.app, name="station")
+app.add_typer(node.app, name="node")
+app.command("report")(report.report)
 app.command("flash")(flash.flash)
 app.add_typer(board.app, name="board")
 app.command("doctor")(doctor.doctor)
