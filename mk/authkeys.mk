@@ -8,6 +8,8 @@
 # WNC_KEY_FILE (environment or command line) names another file; the build never overwrites one.
 
 WNC_KEY_FILE ?= keys/link.key
+# Absolute: tests and tools that change directory read the same file.
+override WNC_KEY_FILE := $(abspath $(WNC_KEY_FILE))
 export WNC_KEY_FILE
 
 # Made only when missing (no prerequisite that could make it "out of date" and re-key it).

@@ -25,7 +25,9 @@ __all__: list[str] = []
 def _quadrotor_climb(out_dir: Path, opts: ScenarioOptions, /, **kw: Any) -> ScenarioResult:
     from scenarios.quadrotor import quadrotor_climb
 
-    return quadrotor_climb(out_dir, opts, **_climb_amplitudes(kw))
+    own = {f"{pair}_{i}" for pair in ("alpha", "beta") for i in (1, 2)}
+    rest = {k: v for k, v in kw.items() if k not in own}  # estimator, noise, link (issue 20)
+    return quadrotor_climb(out_dir, opts, **rest, **_climb_amplitudes(kw))
 
 
 def _climb_amplitudes(kw: dict[str, Any]) -> dict[str, Any]:

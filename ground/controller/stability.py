@@ -28,7 +28,7 @@ removed before the analysis and listed in :attr:`StabilityVerdict.removed_states
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -186,6 +186,27 @@ def _crossings(A0: Array, A1: Array) -> tuple[list[Crossing], list[AnalysisWarni
     return crossings_sweep(A0, A1)
 
 
+def _families(crossings: list[Crossing]) -> list[Crossing]:
+    """One crossing per family ``τ₀ + k·2π/ω``, at its first delay ``τ₀ < 2π/ω``.
+
+    The crossing methods may list the same root pair at two of its recurrences (the Kronecker
+    pencil gave ω = 1.0025 rad/s at τ = 0.1002 and 6.3676 s for ẋ = [[0, 1], [−2, 0.1]]x +
+    [[0, 0], [1, 0]]x(t − τ)); counted twice, the later copy cancelled a real crossing and a
+    stretch with 2 roots in Re s > 0 was reported stable.
+    """
+    out: list[Crossing] = []
+    for c in sorted(crossings, key=lambda c: c.tau_s):
+        base = c.tau_s - c.period_s * np.floor(c.tau_s / c.period_s * (1.0 + 1e-12))
+        same = any(
+            abs(d.omega_rad_s - c.omega_rad_s) <= 1e-7 * (1.0 + c.omega_rad_s)
+            and min(abs(d.tau_s - base), d.period_s - abs(d.tau_s - base)) <= 1e-7 * (1.0 + base)
+            for d in out
+        )
+        if not same:
+            out.append(c if base == c.tau_s else replace(c, tau_s=float(max(base, 0.0))))
+    return out
+
+
 def _count(n0: int, steps: list[tuple[float, float, int]], tau_s: float) -> tuple[int, bool]:
     """Unstable roots at ``tau_s`` from the count at 0 and the crossings; also on-axis flag."""
     count = n0
@@ -285,6 +306,7 @@ def stability_verdict(
     zero_root = bool(np.any(np.abs(eig0) <= 1e-12 * (1.0 + np.abs(eig0).max())))
     n0 = int(np.sum(eig0.real > 0.0)) + (1 if zero_root else 0)
     crossings, w = _crossings(A0, A1)
+    crossings = _families(crossings)
     warns.extend(w)
     steps = [
         (c.tau_s, c.period_s, 0 if c.degenerate else _crossing_direction(A0, A1, c))
