@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from emulator.cosim.loop import factory_verifies_signatures
 from emulator.node.sensors import NoisySensors, sensor_model
 from emulator.radio.params import RadioParams, load_radio_params
 from ground.node.estimation import ESTIMATORS, EstimatorStage, estimator_stage
@@ -184,8 +185,10 @@ def noisy_factory(
     Returns
     -------
     callable
-        ``factory(cfg, t0_s)``.
+        ``factory(cfg, t0_s[, key=...])``; it verifies signed commands when the wrapped
+        factory does (:func:`emulator.cosim.loop.factory_verifies_signatures`).
     """
+    verifies = factory_verifies_signatures(factory)
     if factory is None:
         from emulator.node.emulated import EmulatedNode
 
@@ -194,9 +197,11 @@ def noisy_factory(
     offset = [m.offset for m in cfg.measured]
     noise_seed = int(np.random.SeedSequence([seed, 3]).generate_state(1)[0])
 
-    def make(c: NodeConfig, t0_s: float) -> Any:
-        return NoisySensors(base(c, t0_s), sigma, quant_step, offset, noise_seed)
+    def make(c: NodeConfig, t0_s: float, key: bytes | None = None) -> Any:
+        node = base(c, t0_s) if key is None else base(c, t0_s, key=key)
+        return NoisySensors(node, sigma, quant_step, offset, noise_seed)
 
+    make.verifies_signatures = verifies  # type: ignore[attr-defined]
     return make
 
 

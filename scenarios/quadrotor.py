@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from emulator.cosim.loop import LoopRun, run_loop
+from emulator.cosim.loop import LoopRun, factory_verifies_signatures, run_loop
 from emulator.cosim.output import write_run
 from emulator.cosim.plots import Curve, Figure, write_figures
 from scenarios.common import (
@@ -160,11 +160,11 @@ def quadrotor_climb(
         plant=plant,
         sigma=sigma,
         quant_step=qstep,
-        # run_loop signs only towards the emulated firmware it builds itself (no node_factory)
         floor_ticks=command_floor_ticks(
             cfg,
             kwargs["radio_params"],
-            kwargs.get("key") is not None and kwargs.get("node_factory") is None,
+            kwargs.get("key") is not None
+            and factory_verifies_signatures(kwargs.get("node_factory")),
         ),
     )
     run = run_loop(

@@ -21,7 +21,15 @@ from ground.node.ground_node import GroundNode
 from ground.protocol.node_config import NodeConfig
 from plants.base import Plant
 
-__all__ = ["GroundLoop", "LoopRun", "radio_networks", "run_counters", "run_loop", "scheme_delays"]
+__all__ = [
+    "GroundLoop",
+    "LoopRun",
+    "factory_verifies_signatures",
+    "radio_networks",
+    "run_counters",
+    "run_loop",
+    "scheme_delays",
+]
 
 Array = NDArray[np.float64]
 
@@ -126,6 +134,26 @@ def radio_networks(seed: int, distance_m: float, radio_params: Any | None) -> tu
     return nets[0], nets[1]
 
 
+def factory_verifies_signatures(node_factory: Callable[..., Any] | None) -> bool:
+    """Whether the plant-side nodes of ``node_factory`` verify signed commands.
+
+    The default node (``None``: the emulated firmware) does; a factory says so with a true
+    ``verifies_signatures`` attribute and then accepts ``key=`` (e.g.
+    :func:`scenarios.estimation.noisy_factory` around the emulated firmware). Any other factory
+    (a board's ``-hil`` image, the binding's ZOH node) gets unsigned commands.
+
+    Parameters
+    ----------
+    node_factory : callable or None
+        The ``node_factory`` argument of :func:`run_loop`.
+
+    Returns
+    -------
+    bool
+    """
+    return node_factory is None or bool(getattr(node_factory, "verifies_signatures", False))
+
+
 def run_loop(
     loop: GroundLoop,
     cfg: NodeConfig,
@@ -201,10 +229,11 @@ def run_loop(
     key : bytes, optional
         32-byte link key: the ground node signs its commands (MAVLink 2) and the emulated
         firmware accepts only signed ones (authenticated commands, issue 12). ``None``: unsigned,
-        as with the Uno. With a ``node_factory`` the node is given only ``(cfg, t0_s)``: it must
-        verify with the same key itself. The signing timestamps start at a fixed value (the run
-        is reproducible byte for byte). Ignored with a ``node_factory`` (its node verifies
-        nothing: a board's ``-hil`` image, the binding's ZOH node).
+        as with the Uno. The signing timestamps start at a fixed value (the run is reproducible
+        byte for byte). With a ``node_factory``, used only if the factory verifies signatures
+        (:func:`factory_verifies_signatures`: it is then called as ``node_factory(cfg, t0_s,
+        key=key)``); otherwise the commands go unsigned (a board's ``-hil`` image verifies
+        nothing).
     attack : AttackSpec, optional
         An attacker on the command channel (:mod:`emulator.radio.attacker`: ``inject`` forges
         commands of each command's ``max``, ``replay``, ``jam``, ``jam-reactive``); its report is
@@ -263,9 +292,8 @@ def run_loop(
         from emulator.node.emulated import EmulatedNode
 
         if node_factory is not None:
-            # Another plant-side node (a board, the binding's ZOH node) verifies no signature.
-            key = None
-            pnode = node_factory(cfg, t0)
+            key = key if factory_verifies_signatures(node_factory) else None
+            pnode = node_factory(cfg, t0, key=key) if key is not None else node_factory(cfg, t0)
         else:
             pnode = EmulatedNode(cfg, t0, key=key)
         gnode = GroundNode(

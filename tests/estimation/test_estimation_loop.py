@@ -149,3 +149,26 @@ def test_cli_estimation_options_need_the_scheme(args: list[str], tmp_path) -> No
     )
     assert res.exit_code == 2
     assert "need" in res.output and "transmission scheme" in " ".join(res.output.split())
+
+
+def test_noisy_sensor_runs_keep_the_commands_signed() -> None:
+    """The sensor-noise wrapper around the emulated firmware still gets the link key: its
+    commands are signed and the firmware verifies them (before, a ``node_factory`` dropped the
+    key and noisy runs went unsigned)."""
+    kept: dict[str, object] = {}
+    orig = quad.run_loop
+
+    def keep(*a, **k):
+        kept["run"] = orig(*a, **k)
+        return kept["run"]
+
+    quad.run_loop = keep
+    try:
+        quadrotor_climb("unused", PERFECT, estimator="none", sensor_noise=1.0)
+    finally:
+        quad.run_loop = orig
+    counters = kept["run"].counters
+    assert counters["signed_commands"] is True
+    ground, plant = counters["ground"], counters["plant_node"]
+    assert ground["released"] > 0 and plant["released"] > 0
+    assert plant["signing"] == 1 and plant["bad_signature"] == 0 and plant["frames_ok"] > 0
