@@ -47,7 +47,7 @@ CORE_AVR_PORT     := -Ifirmware/avr -DWNC_CONFIG_HEADER='"wnc_config_avr.h"'
 CORE_AVR_TEST_PORT := -Ifirmware/avr -DWNC_TEST_PLATFORM_CONFIG='"wnc_config_avr.h"' -DWNC_MAX_GROUP=8
 CORE_SIMAVR_RUN  := $(CORE_B)/simavr_run
 # Test suites as separate ELFs (the whole test program, 55 KB, does not fit the 328p's 32 KB).
-CORE_AVR_SUITES  := 1 2 3 4 5 6 7
+CORE_AVR_SUITES  := 1 2 3 4 5 6 7 8
 CORE_AVR_TESTS   := $(foreach s,$(CORE_AVR_SUITES),$(CORE_B)/avr/wnc_tests_$(s).elf)
 
 # Check that a test log ends with "N passed, 0 failed" (the line must exist and be last).

@@ -56,6 +56,17 @@
 #endif
 
 /**
+ * Bound on how fast the receiver's lock estimate may rise: at most (C >> WNC_RX_RISE_SHIFT) + 1
+ * ticks per released cycle (C = cycle length in ticks), i.e. a relative clock drift of
+ * 2^-WNC_RX_RISE_SHIFT (8: 3906 ppm, ten times the +-200 ppm of two documented clocks) plus one
+ * tick per cycle. A burst of late frames therefore moves the release instant by at most that
+ * per cycle (wnc_rx.h, timing model); a falling estimate is followed at once. 0..16.
+ */
+#ifndef WNC_RX_RISE_SHIFT
+#define WNC_RX_RISE_SHIFT 8
+#endif
+
+/**
  * Number of consecutive valid frames that contradict the receiver's cycle clock (cycle number
  * far behind or ahead of the receiver's) after which the receiver drops its lock and re-locks
  * (transmitter restart). >= 1.
@@ -108,6 +119,9 @@
 #endif
 #if (WNC_RX_LOCK_WINDOW < 1) || (WNC_RX_LOCK_WINDOW > 64)
 #error "WNC_RX_LOCK_WINDOW must be in 1..64"
+#endif
+#if (WNC_RX_RISE_SHIFT < 0) || (WNC_RX_RISE_SHIFT > 16)
+#error "WNC_RX_RISE_SHIFT must be in 0..16"
 #endif
 #if (WNC_RX_RESYNC_FRAMES < 1) || (WNC_RX_RESYNC_FRAMES > 255)
 #error "WNC_RX_RESYNC_FRAMES must be in 1..255"

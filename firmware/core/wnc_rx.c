@@ -22,19 +22,22 @@ static WNCI_NOINLINE void buf_reset(wnc_rx_cycle_buf_t *b, uint32_t cycle)
     b->cycle = cycle;
 }
 
-/* Recompute the offset estimate as the minimum of the window (modulo-2^32 aware). */
+/* Recompute the offset estimate: est += min(rise, min over the window of (entry - est)), with
+ * rise = (C >> WNC_RX_RISE_SHIFT) + 1: a falling window minimum is followed at once, a rising one
+ * by at most rise ticks per released cycle (the true offset moves only by clock drift; a faster
+ * rise is delay: timing model in wnc_rx.h). The differences are taken to est, so the minimum
+ * is a plain signed one (modulo 2^32, whatever the entries). */
 static void update_est(wnc_rx_t *rx)
 {
     uint8_t i;
-    if (rx->win_n == 0u) {
-        return;
-    }
-    rx->est = rx->window[0];
-    for (i = 1u; i < rx->win_n; ++i) {
-        if (diff(rx->window[i], rx->est) < 0) {
-            rx->est = rx->window[i];
+    int32_t m = (int32_t)(rx->cycle_ticks >> WNC_RX_RISE_SHIFT) + 1; /* C < 2^31 */
+    for (i = 0u; i < rx->win_n; ++i) {
+        const int32_t d = diff(rx->window[i], rx->est);
+        if (d < m) {
+            m = d;
         }
     }
+    rx->est += (uint32_t)m;
 }
 
 /* (Re-)lock on a frame whose arrival-minus-nominal is e. */
@@ -210,6 +213,7 @@ int wnc_rx_tick(wnc_rx_t *rx, uint32_t now, wnc_rx_out_t *out)
     wnc_rx_cycle_buf_t *b;
     uint32_t full;
     uint8_t n;
+    uint8_t flags;
     if ((rx == NULL) || (out == NULL)) {
         return WNC_E_ARG;
     }
@@ -224,23 +228,22 @@ int wnc_rx_tick(wnc_rx_t *rx, uint32_t now, wnc_rx_out_t *out)
     out->cycle = rx->cur;
     out->t_release = t_release;
     if (b->used && (b->mask == full)) {
-        out->flags = (uint16_t)WNC_RX_FLAG_COMPLETE;
+        flags = WNC_RX_FLAG_COMPLETE;
         memcpy(rx->last, b->value, (size_t)n * sizeof(float));
         rx->have_last = 1u;
-        memcpy(out->value, b->value, (size_t)n * sizeof(float));
     } else {
         wnci_count(&rx->cnt.incomplete);
-        if (rx->have_last) {
-            out->flags = (uint16_t)WNC_RX_FLAG_HELD;
-            memcpy(out->value, rx->last, (size_t)n * sizeof(float));
-        } else {
-            out->flags = (uint16_t)WNC_RX_FLAG_NO_VECTOR;
-        }
+        flags = rx->have_last ? WNC_RX_FLAG_HELD : WNC_RX_FLAG_NO_VECTOR;
+    }
+    /* A complete vector was just copied to `last`: one copy serves release and hold (flash). */
+    if (rx->have_last) {
+        memcpy(out->value, rx->last, (size_t)n * sizeof(float));
     }
     if (!b->done) {
-        out->flags = (uint16_t)(out->flags | WNC_RX_FLAG_NO_DONE);
+        flags |= WNC_RX_FLAG_NO_DONE;
         wnci_count(&rx->cnt.no_done);
     }
+    out->flags = flags;
     wnci_count(&rx->cnt.released);
     /* The window learns from released cycles only, so R_c never depends on cycle c's copies. */
     if (b->used) {

@@ -10,11 +10,33 @@
  *   nominal transmit instant in transmitter time, N = c*C + (i*r_p + j)*T_sub (modulo 2^32,
  *   relative to the transmitter's cycle 0); its arrival instant `now` gives e = now - N
  *   = clock offset + network delay;
- * - lock: the receiver estimates the offset as est = min of e over the frames of the last
- *   WNC_RX_LOCK_WINDOW released cycles (a min-filter: the minimum removes the variable part of the
- *   delay; the finite window tracks clock drift, +-200 ppm and more); est is updated only when a
- *   cycle is released, so the release instant of a cycle never depends on which copies of that
- *   cycle arrived or when;
+ * - lock: the receiver estimates the offset from the minima of e over the frames of the last
+ *   WNC_RX_LOCK_WINDOW released cycles (a min-filter: the minimum removes the variable part of
+ *   the delay; the finite window forgets old minima, so that clock drift is tracked). est is
+ *   updated only when a cycle is released, so the release instant of a cycle never depends on
+ *   which copies of that cycle arrived or when. Update rule, per released cycle:
+ *
+ *       est <- est + min(rise, min over the window of (m_i - est)),
+ *       rise = (C >> WNC_RX_RISE_SHIFT) + 1 ticks,
+ *
+ *   i.e. est follows a falling window minimum at once (a frame that arrived earlier proves a
+ *   smaller offset plus delay: a one-way scheme can only bound the offset from above), and a
+ *   rising one by at most `rise` per cycle. Why bounded: the true clock offset changes only by
+ *   the relative drift of the two clocks, at most |drift| * C per cycle; a faster rise of every
+ *   frame's e is delay (a burst of MAC retransmissions and the queue behind it, which on a
+ *   bursty link delays every frame of several cycles), not offset. Believing it moved every
+ *   later release by the lateness (the delay was no longer the formula). With the bound, frames
+ *   that arrive after R_c are what the scheme says they are, missed copies: the cycle is
+ *   released on the grid and, if a value slot is missing, by the incomplete-cycle policy.
+ *   Rate: rise/C = 2^-WNC_RX_RISE_SHIFT (3906 ppm at the default 8, ten times the +-200 ppm of
+ *   two documented clocks) plus one tick per cycle, so any drift within that is followed with
+ *   the min-filter's lag; during a burst of k late cycles the release instants move by at most
+ *   k * rise (0.28 ms per cycle of the quadrotor uplink at 250 kHz: C = 17500 ticks, rise 69)
+ *   and return to the grid with the first cycle that has an on-time frame. A lasting rise of
+ *   the delay floor (or an offset step smaller than the cycle contradiction below) is followed
+ *   at the same rate, with incomplete cycles until it is caught up. Clock steps that contradict
+ *   the cycle numbers (restart of the other side, jumps of the 32-bit tick counters) re-lock at
+ *   once (`resyncs`, below);
  * - release instant of cycle c: R_c = (c + 1)*C + est + guard_ticks, i.e. the end of its
  *   completion slot on the locked cycle clock, plus the guard. In true time the
  *   sample-to-release delay is therefore
@@ -22,10 +44,12 @@
  *       (n_g + 1)*T_s + guard_ticks + d_floor
  *
  *   to one receiver tick plus the min-filter's lag behind clock drift, at most
- *   WNC_RX_LOCK_WINDOW * C * |relative drift| (0.1 tick for C = 70 ticks at 400 ppm);
+ *   (WNC_RX_LOCK_WINDOW + 1) * C * |relative drift| (0.14 tick for C = 70 ticks at 400 ppm; the
+ *   drift must stay below the rise bound);
  *   where d_floor is the smallest network delay seen in the window (the part of the delay that no
  *   one-way scheme can tell from a clock offset). The documented constant is guard + d_floor.
- *   Conditions: the delay jitter (delay - d_floor) is below T_sub + guard_ticks, every slot gets
+ *   Conditions: the delay jitter (delay - d_floor) is below T_sub + guard_ticks (copies later
+ *   than that are missed, not waited for), every slot gets
  *   at least one copy, the receiver has seen one full window since lock, and wnc_rx_tick() is
  *   called at every tick (a late call releases late by the same amount; `t_release` still reports
  *   the scheduled instant R_c).
@@ -37,7 +61,9 @@
  * ignored (`duplicates`, the first copy wins), frames of already released cycles are ignored
  * (`late`), frames more than one cycle ahead are ignored (`ahead`). WNC_RX_RESYNC_FRAMES
  * consecutive frames more than two cycles behind or one cycle ahead mean the transmitter restarted
- * or the lock is wrong: the receiver re-locks on the latest frame (`resyncs`).
+ * or the lock is wrong: the receiver re-locks on the latest frame (`resyncs`). (A network whose
+ * delay grows by more than two cycles, e.g. an overloaded channel's MAC queue, looks the same to
+ * a one-way scheme and re-locks too: from then on the delay is the formula plus the new floor.)
  *
  * Groups: a group is complete when one copy of its frame arrived (its values arrive together);
  * a cycle is complete when every group is. Incomplete-cycle policy, per group: if at R_c some
@@ -156,6 +182,7 @@ int wnc_rx_push_bytes(wnc_rx_t *rx, uint32_t now, const uint8_t *bytes, size_t n
  * @return 1 if a vector was released (at most one per call); 0 if not yet (or not locked);
  *         WNC_E_ARG on NULL.
  * Cost: O(n_s + WNC_RX_LOCK_WINDOW). Re-entrant for distinct rx.
+ * The lock estimate changes here only (rule in the timing model above).
  */
 int wnc_rx_tick(wnc_rx_t *rx, uint32_t now, wnc_rx_out_t *out);
 

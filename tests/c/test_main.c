@@ -92,6 +92,9 @@ int main(void)
 #if !defined(WT_SUITE) || (WT_SUITE == 7)
     test_rx_groups();
 #endif
+#if !defined(WT_SUITE) || (WT_SUITE == 8)
+    test_rx_burst();
+#endif
 #endif /* WT_APP */
     WT_PRINTF("%lu passed, %lu failed\n", wt_passed, wt_failed);
 #if defined(__AVR__)

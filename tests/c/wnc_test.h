@@ -54,6 +54,7 @@ void test_codec(void);
 void test_tx(void);
 void test_rx(void);
 void test_rx_groups(void);
+void test_rx_burst(void);
 void test_recon(void);
 void test_fuzz(void);
 /* Application suites (tests/c/test_app_*.c, built with -DWT_APP per node configuration). */

@@ -11,6 +11,10 @@
  *   one; NO_VECTOR means zeros and no complete vector yet; entries >= n_s are 0;
  * - flags and counters agree (incomplete iff not COMPLETE, no_done iff NO_DONE), and released
  *   cycles follow each other unless the receiver re-locked (resync) in between;
+ * - the lock estimate rises at most at its bounded rate: between two releases without a re-lock
+ *   in between, the scheduled release instant advances by at most C + (C >> WNC_RX_RISE_SHIFT)
+ *   + 1 ticks (it may fall by any amount); a frame never moves the scheduled instant of the
+ *   cycle being collected unless it (re-)locks the receiver;
  * - the core's internal WNC_ASSERTs hold (fuzz_config.h: a failure aborts).
  *
  * Input: 6 bytes of link configuration and start time, then operations (fuzz_seed() writes a
@@ -61,6 +65,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint32_t s_cycle = 0u;
     uint32_t prev_cycle = 0u;
     uint32_t prev_resyncs = 0u;
+    uint32_t prev_release = 0u;
+    uint32_t cycle_ticks = 0u;
     int have_prev = 0;
     int have_complete = 0;
     int corrupted = 0; /* a corrupted frame was offered as bytes (see below) */
@@ -76,8 +82,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     salt = (uint32_t)fz_u8(&in) * 0x01000193u;
     now = fz_u16(&in) * 65537u;
     {
-        const uint32_t cycle_ticks = (uint32_t)(n + 1u) * cfg.slot_ticks;
-        const uint32_t guard = fz_u8(&in) % cycle_ticks;
+        const uint32_t guard = fz_u8(&in) % ((uint32_t)(n + 1u) * cfg.slot_ticks);
+        cycle_ticks = (uint32_t)(n + 1u) * cfg.slot_ticks;
         if (wnc_rx_init(&rx, &cfg, guard) != WNC_OK) {
             return 0;
         }
@@ -91,6 +97,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         case 1:
         case 5: { /* a frame of cycle s_cycle + delta, as a frame or (5) as bytes */
             wnc_frame_t f;
+            uint32_t r_before = 0u;
+            uint32_t r_after = 0u;
+            const int locked_before = wnc_rx_next_release(&rx, &r_before);
             const int8_t delta = (int8_t)fz_u8(&in);
             const uint8_t sl = (uint8_t)(fz_u8(&in) % (n + 1u));
             const uint8_t variant = (uint8_t)(op >> 3);
@@ -141,6 +150,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                                rx.cnt.bad_slot == before.bad_slot);
                 }
             }
+            /* Only a (re-)lock moves the release instant of the cycle being collected. */
+            if ((locked_before == 1) && (rx.cnt.resyncs == before.resyncs)) {
+                FUZZ_CHECK(wnc_rx_next_release(&rx, &r_after) == 1 && r_after == r_before);
+            }
             break;
         }
         case 2:
@@ -189,8 +202,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 FUZZ_CHECK(fz_same_bits(out.value[i], 0.0f));
             }
             if (have_prev && rx.cnt.resyncs == prev_resyncs) {
+                const uint32_t step = out.t_release - prev_release;
                 FUZZ_CHECK(out.cycle == prev_cycle + 1u);
+                /* Bounded rise (wrap-safe: a fall is a step of 2^31 or more). */
+                FUZZ_CHECK(step >= 0x80000000u ||
+                           step <= cycle_ticks + (cycle_ticks >> WNC_RX_RISE_SHIFT) + 1u);
             }
+            prev_release = out.t_release;
             have_prev = 1;
             prev_cycle = out.cycle;
             prev_resyncs = rx.cnt.resyncs;
