@@ -19,7 +19,10 @@ FW_CORE_HDRS := $(wildcard firmware/core/*.h)
 FW_AVR_CFLAGS := -std=c99 -Os -DF_CPU=16000000UL -Wall -Wextra -Werror -pedantic -Wconversion \
                  -ffunction-sections -fdata-sections -Ifirmware/core -I$(BUILD)/mavlink -Ifirmware/app \
                  $(CORE_AVR_PORT)
-FW_AVR_LDFLAGS := -Wl,--gc-sections
+# Link-time optimisation over the whole image (issue 16): the core's small helpers (counters,
+# byte getters, the board calls) are inlined across files; on the Uno bench6x3 image the CPU
+# load fell from 18.85 % to 16.83 % and the flash by 3.3 kB (docs/benchmarks.md, issue 16).
+FW_AVR_LDFLAGS := -Wl,--gc-sections -flto
 
 fw_mcu_uno      := atmega328p
 fw_mcu_mega2560 := atmega2560
@@ -46,7 +49,7 @@ $(FW_BUILD)/%/bench.dbc: firmware/config/%.toml ground/protocol/node_config.py $
 # $(1) board, $(2) plant, $(3) suffix ("" or -hil), $(4) WNC_APP_HIL value
 define fw_avr_image
 $(FW_BUILD)/$(1)-$(2)$(3).elf: $(FW_APP_DEPS) $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) \
-    firmware/avr/bsp_avr.c $(CORE_AVR_PORT_HDR) $(FW_BUILD)/$(2)/wnc_app_config.h \
+    firmware/avr/bsp_avr.c $(CORE_AVR_PORT_HDR) $(FW_BUILD)/$(2)/wnc_app_config.h mk/firmware.mk \
     $(FW_BUILD)/$(2)/core.flags $(MAVLINK_STAMP) | apt
 	avr-gcc -mmcu=$(fw_mcu_$(1)) $(FW_AVR_CFLAGS) -I$(FW_BUILD)/$(2) -DWNC_APP_HIL=$(4) \
 	  $$$$(cat $(FW_BUILD)/$(2)/core.flags) \

@@ -110,78 +110,193 @@ typedef struct {
 
 static frame_track_t track[N_UART];
 
-/* 1 if byte `b` ends a frame. Constant time. */
-static inline uint8_t frame_end(frame_track_t *t, uint8_t b) {
-    if (t->st == TRK_BODY) { /* the common case first */
-        if (--t->left != 0u) return 0u;
-        t->st = TRK_HUNT;
-        return 1u;
-    }
-    switch (t->st) {
-    case TRK_HUNT:
-        if (b == WNC_MAVLINK_STX) t->st = TRK_MAV_LEN;
-        else if (b == WNC_BENCH_STX) t->st = TRK_BENCH_ID0;
-        else return 1u;
-        return 0u;
-    case TRK_MAV_LEN: /* after the flags byte come header + payload + CRC - 3 bytes */
-        t->left = (uint16_t)(WNC_MAVLINK_HEADER_LEN + 2u - 3u + b);
-        t->st = TRK_MAV_FLAGS;
-        return 0u;
-    case TRK_MAV_FLAGS:
-        if (b & 0x01u) t->left = (uint16_t)(t->left + WNC_MAVLINK_SIGNATURE_LEN);
-        t->st = TRK_BODY;
-        return 0u;
-    case TRK_BENCH_DLC: /* after the dlc byte come dlc data bytes and the check byte */
-        t->left = (uint16_t)(1u + (b > WNC_BENCH_MAX_DLC ? 0u : b));
-        t->st = TRK_BODY;
-        return 0u;
-    default: /* TRK_BENCH_ID0, TRK_BENCH_ID1 */
-        t->st++;
-        return 0u;
-    }
-}
+/* The UART handlers are in assembly (issue 16): one interrupt per byte each way is the largest
+ * single share of the node's CPU load, and avr-gcc's handlers saved 9 (RX) and 7 (UDRE)
+ * registers, cleared r1 and reloaded indices they had in registers: 84 and 55 cycles a byte
+ * before the interrupt response. These use r24, r25, r30, r31 and SREG only (never r0 or r1, which
+ * the interrupted code may hold mid-multiply) and keep the T flag of the saved SREG as "wake the
+ * main loop". Their C meaning, which the bench and HIL tests check end to end:
+ *
+ *   RX: b = UDR; next = (head + 1) & mask;
+ *       if (next != tail) { buf[head] = b; head = next; } else { rx_overflow++ (saturating at
+ *       255); wake; }  (buf[head] is written in both cases: the free slot, never read before
+ *       head moves on)
+ *       if (((next - tail) & mask) >= RING / 2) wake;
+ *       tracker step on b (states above; a frame's end or a byte outside frames: wake);
+ *       if (wake) rx_wake = 1;
+ *   UDRE: if (tail != head) { UDR = buf[tail]; tail = (tail + 1) & mask; } else UDRIE = 0;
+ */
+#define RX_ISR_ASM(u, udr)                                                                        \
+    __asm__ __volatile__(                                                                         \
+        "push r24\n\t"                                                                            \
+        "in r24, __SREG__\n\t"                                                                    \
+        "push r24\n\t"                                                                            \
+        "push r25\n\t"                                                                            \
+        "push r30\n\t"                                                                            \
+        "push r31\n\t"                                                                            \
+        "clt\n\t"                                                                                 \
+        "lds r25, %[udr_]\n\t"                                                                    \
+        "lds r24, %[head]\n\t"                                                                    \
+        "mov r30, r24\n\t"                                                                        \
+        "ldi r31, 0\n\t"                                                                          \
+        "subi r30, lo8(-(%[buf]))\n\t"                                                            \
+        "sbci r31, hi8(-(%[buf]))\n\t"                                                            \
+        "st Z, r25\n\t"                                                                           \
+        "inc r24\n\t"                                                                             \
+        "andi r24, %[mask]\n\t"                                                                   \
+        "lds r30, %[tail]\n\t"                                                                    \
+        "cp r24, r30\n\t"                                                                         \
+        "breq 2f\n\t"                                                                             \
+        "sts %[head], r24\n\t"                                                                    \
+        "sub r24, r30\n\t"                                                                        \
+        "andi r24, %[mask]\n\t"                                                                   \
+        "cpi r24, %[half]\n\t"                                                                    \
+        "brlo 3f\n\t"                                                                             \
+        "set\n\t"                                                                                 \
+        "rjmp 3f\n"                                                                               \
+        "2:\n\t" /* full: the byte is dropped */                                                  \
+        "set\n\t"                                                                                 \
+        "lds r24, %[ovf]\n\t"                                                                     \
+        "cpi r24, 0xFF\n\t"                                                                       \
+        "breq 3f\n\t"                                                                             \
+        "inc r24\n\t"                                                                             \
+        "sts %[ovf], r24\n"                                                                       \
+        "3:\n\t" /* tracker */                                                                    \
+        "lds r24, %[st]\n\t"                                                                      \
+        "cpi r24, %[s_body]\n\t"                                                                  \
+        "brne 4f\n\t"                                                                             \
+        "lds r30, %[left]\n\t"                                                                    \
+        "lds r31, %[left]+1\n\t"                                                                  \
+        "sbiw r30, 1\n\t"                                                                         \
+        "sts %[left]+1, r31\n\t"                                                                  \
+        "sts %[left], r30\n\t"                                                                    \
+        "brne 8f\n\t" /* flags of sbiw */                                                         \
+        "ldi r24, %[s_hunt]\n\t"                                                                  \
+        "sts %[st], r24\n\t"                                                                      \
+        "rjmp 7f\n"                                                                               \
+        "4:\n\t"                                                                                  \
+        "cpi r24, %[s_hunt]\n\t"                                                                  \
+        "brne 5f\n\t"                                                                             \
+        "cpi r25, %[mav_stx]\n\t"                                                                 \
+        "ldi r24, %[s_mav_len]\n\t"                                                               \
+        "breq 6f\n\t"                                                                             \
+        "cpi r25, %[bench_stx]\n\t"                                                               \
+        "ldi r24, %[s_bench_id0]\n\t"                                                             \
+        "breq 6f\n\t"                                                                             \
+        "rjmp 7f\n" /* a byte outside frames */                                                   \
+        "5:\n\t"                                                                                  \
+        "cpi r24, %[s_mav_len]\n\t"                                                               \
+        "brne 9f\n\t"                                                                             \
+        "mov r30, r25\n\t"                                                                        \
+        "ldi r31, 0\n\t"                                                                          \
+        "adiw r30, %[len_add]\n\t"                                                                \
+        "sts %[left]+1, r31\n\t"                                                                  \
+        "sts %[left], r30\n\t"                                                                    \
+        "ldi r24, %[s_mav_flags]\n\t"                                                             \
+        "rjmp 6f\n"                                                                               \
+        "9:\n\t"                                                                                  \
+        "cpi r24, %[s_mav_flags]\n\t"                                                             \
+        "brne 10f\n\t"                                                                            \
+        "ldi r24, %[s_body]\n\t"                                                                  \
+        "sbrs r25, 0\n\t"                                                                         \
+        "rjmp 6f\n\t"                                                                             \
+        "lds r30, %[left]\n\t"                                                                    \
+        "lds r31, %[left]+1\n\t"                                                                  \
+        "adiw r30, %[sig_len]\n\t"                                                                \
+        "sts %[left]+1, r31\n\t"                                                                  \
+        "sts %[left], r30\n\t"                                                                    \
+        "rjmp 6f\n"                                                                               \
+        "10:\n\t"                                                                                 \
+        "cpi r24, %[s_bench_dlc]\n\t"                                                             \
+        "brne 11f\n\t"                                                                            \
+        "ldi r30, 1\n\t"                                                                          \
+        "ldi r31, 0\n\t"                                                                          \
+        "cpi r25, %[dlc_lim]\n\t"                                                                 \
+        "brsh 12f\n\t"                                                                            \
+        "add r30, r25\n"                                                                          \
+        "12:\n\t"                                                                                 \
+        "sts %[left]+1, r31\n\t"                                                                  \
+        "sts %[left], r30\n\t"                                                                    \
+        "ldi r24, %[s_body]\n\t"                                                                  \
+        "rjmp 6f\n"                                                                               \
+        "11:\n\t" /* the bench id bytes */                                                        \
+        "inc r24\n"                                                                               \
+        "6:\n\t"                                                                                  \
+        "sts %[st], r24\n\t"                                                                      \
+        "rjmp 8f\n"                                                                               \
+        "7:\n\t"                                                                                  \
+        "set\n"                                                                                   \
+        "8:\n\t"                                                                                  \
+        "brtc 13f\n\t"                                                                            \
+        "ldi r24, 1\n\t"                                                                          \
+        "sts %[wake], r24\n"                                                                      \
+        "13:\n\t"                                                                                 \
+        "pop r31\n\t"                                                                             \
+        "pop r30\n\t"                                                                             \
+        "pop r25\n\t"                                                                             \
+        "pop r24\n\t"                                                                             \
+        "out __SREG__, r24\n\t"                                                                   \
+        "pop r24\n\t"                                                                             \
+        "reti\n\t"                                                                                \
+        :                                                                                         \
+        : [udr_] "i"(&(udr)), [buf] "i"(&rx_ring[u].buf[0]), [head] "i"(&rx_ring[u].head),       \
+          [tail] "i"(&rx_ring[u].tail), [left] "i"(&track[u].left), [st] "i"(&track[u].st),     \
+          [ovf] "i"(&rx_overflow), [wake] "i"(&rx_wake), [mask] "M"(RING - 1u),                  \
+          [half] "M"(RING / 2u), [s_hunt] "M"(TRK_HUNT), [s_mav_len] "M"(TRK_MAV_LEN),            \
+          [s_mav_flags] "M"(TRK_MAV_FLAGS), [s_bench_id0] "M"(TRK_BENCH_ID0),                     \
+          [s_bench_dlc] "M"(TRK_BENCH_DLC), [s_body] "M"(TRK_BODY),                               \
+          [mav_stx] "M"(WNC_MAVLINK_STX), [bench_stx] "M"(WNC_BENCH_STX),                         \
+          [len_add] "I"(WNC_MAVLINK_HEADER_LEN + 2u - 3u), [sig_len] "I"(WNC_MAVLINK_SIGNATURE_LEN), \
+          [dlc_lim] "M"(WNC_BENCH_MAX_DLC + 1u))
 
-static inline void rx_byte(uint8_t u, uint8_t b) {
-    ring_t *r = &rx_ring[u];
-    uint8_t h = r->head;
-    uint8_t next = (uint8_t)((h + 1u) & (RING - 1u));
-    uint8_t tail = r->tail;
-    if (next != tail) {
-        r->buf[h] = b;
-        r->head = next;
-    } else {
-        if (rx_overflow != 0xFFu) rx_overflow++;
-        rx_wake = 1u; /* full: the main loop must drain */
-    }
-    if (frame_end(&track[u], b) || (uint8_t)((uint8_t)(next - tail) & (RING - 1u)) >= RING / 2u) {
-        rx_wake = 1u;
-    }
-}
-
-/* UDRE handler body: next byte of ring u to the UART, or stop the interrupt when empty. */
-#define TX_NEXT(u, udr, ucsrb, udrie)                                                             \
-    do {                                                                                          \
-        uint8_t t_ = tx_ring[u].tail;                                                             \
-        if (t_ != tx_ring[u].head) {                                                              \
-            udr = tx_ring[u].buf[t_];                                                             \
-            tx_ring[u].tail = (uint8_t)((t_ + 1u) & (RING - 1u));                                 \
-        } else {                                                                                  \
-            ucsrb &= (uint8_t)~(1u << (udrie));                                                   \
-        }                                                                                         \
-    } while (0)
+#define UDRE_ISR_ASM(u, udr, ucsrb, udrie)                                                        \
+    __asm__ __volatile__(                                                                         \
+        "push r24\n\t"                                                                            \
+        "in r24, __SREG__\n\t"                                                                    \
+        "push r24\n\t"                                                                            \
+        "push r30\n\t"                                                                            \
+        "push r31\n\t"                                                                            \
+        "lds r30, %[tail]\n\t"                                                                    \
+        "lds r24, %[head]\n\t"                                                                    \
+        "cp r30, r24\n\t"                                                                         \
+        "breq 1f\n\t"                                                                             \
+        "ldi r31, 0\n\t"                                                                          \
+        "subi r30, lo8(-(%[buf]))\n\t"                                                            \
+        "sbci r31, hi8(-(%[buf]))\n\t"                                                            \
+        "ld r24, Z\n\t"                                                                           \
+        "sts %[udr_], r24\n\t"                                                                    \
+        "subi r30, lo8((%[buf]) - 1)\n\t" /* back to the index, plus one */                       \
+        "andi r30, %[mask]\n\t"                                                                   \
+        "sts %[tail], r30\n\t"                                                                    \
+        "rjmp 2f\n"                                                                               \
+        "1:\n\t"                                                                                  \
+        "lds r24, %[ucsrb_]\n\t"                                                                  \
+        "andi r24, %[no_udrie]\n\t"                                                               \
+        "sts %[ucsrb_], r24\n"                                                                    \
+        "2:\n\t"                                                                                  \
+        "pop r31\n\t"                                                                             \
+        "pop r30\n\t"                                                                             \
+        "pop r24\n\t"                                                                             \
+        "out __SREG__, r24\n\t"                                                                   \
+        "pop r24\n\t"                                                                             \
+        "reti\n\t"                                                                                \
+        :                                                                                         \
+        : [udr_] "i"(&(udr)), [ucsrb_] "i"(&(ucsrb)), [buf] "i"(&tx_ring[u].buf[0]),            \
+          [head] "i"(&tx_ring[u].head), [tail] "i"(&tx_ring[u].tail), [mask] "M"(RING - 1u),     \
+          [no_udrie] "M"(0xFFu & ~(1u << (udrie))))
 
 #if defined(__AVR_ATmega2560__)
-ISR(USART1_RX_vect) { rx_byte(0, UDR1); }
-ISR(USART0_RX_vect) { rx_byte(1, UDR0); }
-ISR(USART1_UDRE_vect) { TX_NEXT(0, UDR1, UCSR1B, UDRIE1); }
-ISR(USART0_UDRE_vect) { TX_NEXT(1, UDR0, UCSR0B, UDRIE0); }
+ISR(USART1_RX_vect, ISR_NAKED) { RX_ISR_ASM(0, UDR1); }
+ISR(USART0_RX_vect, ISR_NAKED) { RX_ISR_ASM(1, UDR0); }
+ISR(USART1_UDRE_vect, ISR_NAKED) { UDRE_ISR_ASM(0, UDR1, UCSR1B, UDRIE1); }
+ISR(USART0_UDRE_vect, ISR_NAKED) { UDRE_ISR_ASM(1, UDR0, UCSR0B, UDRIE0); }
 static void uart_kick(uint8_t u) {
     if (u == 0u) UCSR1B |= (uint8_t)(1u << UDRIE1);
     else UCSR0B |= (uint8_t)(1u << UDRIE0);
 }
 #else
-ISR(USART_RX_vect) { rx_byte(0, UDR0); }
-ISR(USART_UDRE_vect) { TX_NEXT(0, UDR0, UCSR0B, UDRIE0); }
+ISR(USART_RX_vect, ISR_NAKED) { RX_ISR_ASM(0, UDR0); }
+ISR(USART_UDRE_vect, ISR_NAKED) { UDRE_ISR_ASM(0, UDR0, UCSR0B, UDRIE0); }
 static void uart_kick(uint8_t u) {
     (void)u;
     UCSR0B |= (uint8_t)(1u << UDRIE0);
@@ -354,20 +469,25 @@ void bsp_pwm_write(uint8_t channel, uint16_t duty) {
 
 void bsp_watchdog_kick(void) { wdt_reset(); }
 
-void bsp_idle(void) {
+/* Not inlined (the image is built with -flto): hil.profile charges the wake-up checks to this
+ * symbol (tests/hil/test_tick_cost_tools.py counts them with the interrupt handlers). */
+__attribute__((noinline)) void bsp_idle(void) {
     /* Sleep until the tick or the end of a frame (see the file comment). Other wake-ups (a
      * transmitted byte, a byte inside a frame) only re-check the two flags and sleep again.
      * The awake pin stays low during that check (a few cycles, like the interrupt handlers it
      * follows), so that the pin has two edges per main-loop pass, not per interrupt. (Leaving
      * the sleep enable bit set for good would save four instructions per wake-up; tried: in
-     * simavr 1.6 the image then lost ticks and its load doubled. Not understood, so not done.) */
+     * simavr 1.6 the image then lost ticks and its load doubled. Not understood, so not done.)
+     * SMCR is written whole rather than read, modified and written (sleep_enable()): it holds
+     * only the sleep mode, idle = 0 (bsp_init()), and the enable bit; 4 cycles less per wake-up
+     * of a UART byte. */
     cli();
     DEBUG_PORT &= (uint8_t)~(1u << AWAKE_BIT);
     while (!tick_flag && (!rx_wake || TCNT1 >= defer_from)) {
-        sleep_enable();
+        SMCR = (uint8_t)(1u << SE);
         sei(); /* the instruction after sei runs before any interrupt: no lost wake-up */
         sleep_cpu();
-        sleep_disable();
+        SMCR = 0u;
         cli();
     }
     rx_wake = 0u;

@@ -40,9 +40,14 @@ def test_sensor_vectors_are_paced_to_the_link_and_stay_fresh() -> None:
     assert abs(sent - expected) <= 0.1 * expected, (sent, expected)
     # What the board sends up is fresh: at most the vector's own UART time, one step of
     # waiting, the decode of a vector that ends < 600 us before a tick deferred past it
-    # (bsp_avr.c) and the uplink frame's UART time old: 2.54 ms measured, every cycle. (Paced
-    # by simavr's 64-byte input buffer instead, ages were 2.3-5.0 ms; unpaced, the queue grew
-    # by ~0.9 ms per 0.1 ms step: ages of seconds after 0.5 s.)
+    # (bsp_avr.c) and the uplink frame's UART time old. A deferred vector is decoded after the
+    # tick that samples, which then holds the vector before it: one vector period (its UART
+    # time and a step) older. 2.54 ms measured, every cycle, when the vectors' phase missed the
+    # deferral window; 3.50 ms with the image built with -flto (issue 16: a shorter start-up
+    # moves the tick's phase against the 0.1 ms steps into it). (Paced by simavr's 64-byte input
+    # buffer instead, ages were 2.3-5.0 ms; unpaced, the queue grew by ~0.9 ms per 0.1 ms step:
+    # ages of seconds after 0.5 s.)
     frame_s = 24 * 11 / cfg.radio_baud
     assert len(ages_s) >= 10
-    assert 0.0 < min(ages_s) and max(ages_s) <= vector_s + step_s + 600e-6 + frame_s, ages_s
+    bound_s = 2 * (vector_s + step_s) + 600e-6 + frame_s
+    assert 0.0 < min(ages_s) and max(ages_s) <= bound_s, ages_s
