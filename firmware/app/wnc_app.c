@@ -30,6 +30,8 @@ static const wnc_link_cfg_t downlink_cfg = {
     WNC_APP_DOWNLINK_N_GROUPS, WNC_APP_DOWNLINK_GROUP_LEN};
 
 #define DOWNLINK_CYCLE_TICKS ((uint32_t)(WNC_APP_DOWNLINK_SLOTS + 1u) * WNC_APP_SLOT_TICKS)
+/* The tick T_s / r_p: the step of the forward differences (wnc_app_downlink()). */
+#define TICK_TICKS ((uint32_t)(WNC_APP_SLOT_TICKS / WNC_APP_REPEATS))
 
 int wnc_app_init(wnc_app_t *app, uint32_t now) {
     if (!app) return WNC_E_ARG;
@@ -41,6 +43,7 @@ int wnc_app_init(wnc_app_t *app, uint32_t now) {
     rc = wnc_recon_init(&app->recon, WNC_APP_N_COMMANDS, DOWNLINK_CYCLE_TICKS);
     if (rc != WNC_OK) return rc;
     wnc_bench_dec_init(&app->bench);
+    app->step_h = (float)TICK_TICKS * app->recon.inv_period;
     app->safe = 1u;
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
         const float band = WNC_APP_SAMPLE_BAND * (cmd_max[i] - cmd_min[i]);
@@ -187,6 +190,43 @@ uint16_t wnc_app_pwm_duty(uint8_t i, float u, uint16_t top) {
     return (uint16_t)(x * (float)top + 0.5f);
 }
 
+/* Forward differences of the delayed quadratic (wnc_recon.h) in its local time s = dt / T:
+ * g(s) = phi_k + (s - 2) d + (s - 2)(s - 1) D2h, so over a step h
+ * g(s + h) - g(s) = h d + h (2 s + h - 3) D2h and that difference grows by 2 h^2 D2h per step.
+ * Start the steps at `now`, whose evaluation is u (in the interval: not clamped). */
+static void step_start(wnc_app_t *app, uint32_t now, const float *u) {
+    const wnc_recon_t *r = &app->recon;
+    const float h = app->step_h;
+    const float s0 = (float)(now - r->t_last) * r->inv_period;
+    const float c = h * (2.0f * s0 + h - 3.0f);
+    const float e = 2.0f * h * h;
+    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+        app->step_u[i] = u[i];
+        app->step_d1[i] = h * r->coef[1][i] + c * r->coef[2][i];
+        app->step_d2[i] = e * r->coef[2][i];
+    }
+    app->t_step = now;
+    app->step_ok = 1u;
+}
+
+/* The commands at `now` stepped from t_step, if now is the next tick and still inside the
+ * reconstruction interval [t_k, t_k + T] (beyond it the evaluation clamps s): 1 and u written,
+ * else 0 (the caller evaluates). Ticks on a jittered clock (now off by a count) evaluate. */
+static int recon_step(wnc_app_t *app, uint32_t now, float *u) {
+    if (!app->step_ok || (uint32_t)(now - app->t_step) != TICK_TICKS ||
+        (uint32_t)(now - app->recon.t_last) > app->recon.period_ticks) {
+        return 0;
+    }
+    for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
+        u[i] = app->step_u[i] + app->step_d1[i];
+        app->step_d1[i] += app->step_d2[i];
+        app->step_u[i] = u[i];
+    }
+    app->t_step = now;
+    app->cnt.recon_steps++;
+    return 1;
+}
+
 void wnc_app_uplink(wnc_app_t *app, uint32_t now, uint8_t *frame, size_t *frame_len) {
     if (!frame_len) return;
     *frame_len = 0;
@@ -222,6 +262,7 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now) {
         }
         if (good) {
             (void)wnc_recon_push(&app->recon, out.t_release, v);
+            app->step_ok = 0u; /* a new polynomial */
             app->t_last_complete = out.t_release;
             app->have_complete = 1u;
             if (app->fresh < WNC_APP_FRESH_TO_RECOVER) app->fresh++;
@@ -238,7 +279,16 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now) {
     app->safe = safe;
 
     float u[WNC_APP_N_COMMANDS];
-    if (safe || wnc_recon_eval(&app->recon, WNC_RECON_DQI, now, u) < 0) {
+    int rc = 0;
+    if (safe) {
+        app->step_ok = 0u;
+        rc = WNC_E_NOTREADY;
+    } else if (!recon_step(app, now, u)) {
+        rc = wnc_recon_eval(&app->recon, WNC_RECON_DQI, now, u);
+        if (rc == 0) step_start(app, now, u);
+        else app->step_ok = 0u; /* stale (s clamped) or not ready: evaluate every tick */
+    }
+    if (rc < 0) {
         memcpy(app->command, app->out_safe, sizeof app->command);
         return 1;
     }

@@ -46,6 +46,8 @@ typedef struct wnc_app_counters {
     uint32_t safe_entries; /**< transitions into the safe state */
     uint32_t bench_in;     /**< whole sensor vectors received over the bench link */
     uint32_t bad_commands; /**< complete command cycles refused for a non-finite value */
+    uint32_t recon_steps;  /**< ticks whose commands were stepped from the previous tick's
+                                instead of evaluated (wnc_app_downlink()) */
 } wnc_app_counters_t;
 
 /** Application state (caller-owned). */
@@ -72,6 +74,16 @@ typedef struct wnc_app {
     /* Released samples are clipped to [sample_lo, sample_hi] (SI, set at init; wnc_app.c). */
     float sample_lo[WNC_APP_N_COMMANDS];
     float sample_hi[WNC_APP_N_COMMANDS];
+    /* The reconstruction stepped by forward differences from tick to tick (wnc_app.c): the
+     * delayed quadratic is a polynomial of degree 2 in t, so over a step of one tick its value
+     * moves by step_d1, which itself moves by the constant step_d2. */
+    float step_u[WNC_APP_N_COMMANDS];  /**< unsaturated commands at t_step (output units) */
+    float step_d1[WNC_APP_N_COMMANDS]; /**< their change over the next tick */
+    float step_d2[WNC_APP_N_COMMANDS]; /**< change of step_d1 per tick */
+    float step_h;                      /**< one tick T_s / r_p in the reconstruction's local time
+                                            s (T_s / r_p over the downlink cycle) */
+    uint32_t t_step;                   /**< instant of step_u */
+    uint8_t step_ok;                   /**< 1: step_u, step_d1, step_d2 hold for t_step */
 #if WNC_WITH_SIGNING
     /* Authenticated commands (wnc_app_set_signing_key()): the downlink decoder's key and replay
      * state (per stream, firmware/core/wnc_codec.h). */
@@ -156,6 +168,11 @@ void wnc_app_uplink(wnc_app_t *app, uint32_t now, uint8_t *frame, size_t *frame_
 
 /**
  * Second half of the tick: release a command vector if due, reconstruct, saturate, safe state.
+ * The reconstruction is evaluated (wnc_recon_eval()) at a release and whenever `now` is not one
+ * tick T_s / r_p after the previous call; otherwise it is stepped from the previous tick's value
+ * by forward differences (two float additions per command instead of two multiplies, two
+ * additions and the local time's conversion; the values agree with the evaluation to float
+ * rounding, tests/c/test_app_step.c).
  * @return 1 if the outputs are in the safe state, 0 otherwise; app->command holds the values
  *         (output units, see wnc_app_set_output_units()).
  * Cost: O(n_c + WNC_RX_LOCK_WINDOW).

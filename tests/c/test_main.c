@@ -70,6 +70,7 @@ int main(void)
 #if defined(WT_APP)
     test_app_demux();
     test_app_safe();
+    test_app_step();
 #else
 #if !defined(WT_SUITE) || (WT_SUITE == 1)
     test_delay();

@@ -59,5 +59,6 @@ void test_fuzz(void);
 /* Application suites (tests/c/test_app_*.c, built with -DWT_APP per node configuration). */
 void test_app_demux(void);
 void test_app_safe(void);
+void test_app_step(void);
 
 #endif /* WNC_TEST_H */
