@@ -81,21 +81,25 @@ BUILD_TARGETS    += firmware-app
 FIRMWARE_TARGETS += firmware-app-sizes
 
 # The same main loop and application on the host board (firmware/host/bsp_host.c), for the
-# co-simulation (emulator/node/_app_<plant>*.so: wnc_main_poll() driven by the co-simulation).
+# co-simulation (emulator/node/_app_<node>*.so: wnc_main_poll() driven by the co-simulation), one
+# per node description firmware/config/<node>.toml (several may share a plant: quadrotor and
+# quadrotor-grouped); the module name is the description's name sanitised
+# (emulator/node/image_name.py).
 FW_HOST_BSP := firmware/host/bsp_host.c firmware/host/bsp_host.h
+FW_NODES := $(sort $(basename $(notdir $(wildcard firmware/config/*.toml))))
 # Explicit rules (not a pattern) so that FORCE can re-run them when an extension was deleted by
 # hand while its stamp is still newer than the sources.
-FW_NODE_STAMPS := $(foreach p,$(FW_PLANTS),$(BUILD)/node/$(p)/.stamp)
-FW_NODE_FORCE := $(if $(filter $(words $(wildcard emulator/node/_app_*.so)),$(words $(FW_PLANTS))),,FORCE)
+FW_NODE_STAMPS := $(foreach p,$(FW_NODES),$(BUILD)/node/$(p)/.stamp)
+FW_NODE_FORCE := $(if $(filter $(words $(wildcard emulator/node/_app_*.so)),$(words $(FW_NODES))),,FORCE)
 define fw_node_rule
 $(BUILD)/node/$(1)/.stamp: $(FW_APP_DEPS) $(FW_APP_HDRS) $(FW_CORE_SRCS) $(FW_CORE_HDRS) \
     $(FW_HOST_BSP) emulator/node/_host_node.c emulator/node/_host_node.h \
-    $(FW_BUILD)/$(1)/wnc_app_config.h $(MAVLINK_STAMP) emulator/node/_build.py $(SETUP_STAMP) \
-    $(FW_NODE_FORCE)
+    $(FW_BUILD)/$(1)/wnc_app_config.h $(MAVLINK_STAMP) emulator/node/_build.py \
+    emulator/node/image_name.py $(SETUP_STAMP) $(FW_NODE_FORCE)
 	$(VPY) -m emulator.node._build $(1)
 	@touch $$@
 endef
-$(foreach p,$(FW_PLANTS),$(eval $(call fw_node_rule,$(p))))
+$(foreach p,$(FW_NODES),$(eval $(call fw_node_rule,$(p))))
 .PHONY: FORCE
 FORCE:
 

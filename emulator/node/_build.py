@@ -1,13 +1,14 @@
-"""cffi (API mode) build of the plant-side firmware on the host board, one extension per plant.
+"""cffi (API mode) build of the plant-side firmware on the host board, one extension per node description.
 
-``python -m emulator.node._build PLANT`` compiles, with the core's strict flags, the board's own
+``python -m emulator.node._build NODE`` compiles, with the core's strict flags, the board's own
 main loop (``firmware/app/wnc_main.c``, board-in-the-loop variant ``WNC_APP_HIL=1``: sensors and
 actuator values cross the bench link), ``firmware/app/wnc_app.c``, ``firmware/app/wnc_bench.c``,
 the host board ``firmware/host/bsp_host.c`` (wnc_bsp.h driven by the co-simulation) and
-``firmware/core/*.c`` against ``build/firmware/<PLANT>/wnc_app_config.h`` (generated from
-``firmware/config/<PLANT>.toml``), and links them with the co-simulation's side of the board
-(``_host_node.c``: timer, radio and bench bytes) into ``emulator/node/_app_<PLANT><EXT_SUFFIX>``
-(in place, gitignored). Only ``main()`` is left out: the co-simulation calls
+``firmware/core/*.c`` against ``build/firmware/<NODE>/wnc_app_config.h`` (generated from
+``firmware/config/<NODE>.toml``, NODE the node description's name), and links them with the
+co-simulation's side of the board (``_host_node.c``: timer, radio and bench bytes) into
+``emulator/node/_app_<NODE sanitised><EXT_SUFFIX>`` (:mod:`emulator.node.image_name`; in place,
+gitignored). Only ``main()`` is left out: the co-simulation calls
 ``wnc_main_poll()`` instead of the board's endless loop.
 """
 
@@ -22,6 +23,7 @@ from pathlib import Path
 
 from cffi import FFI
 
+from emulator.node.image_name import module_name
 from ground.protocol._build import CORE_FLAGS, INCLUDE_DIRS
 from ground.protocol._cdef import host_cc
 
@@ -76,12 +78,24 @@ def node_cdef() -> str:
     return APP_CDEF + counters.group(0) + "\n" + "\n".join(functions) + "\n"
 
 
-def build(plant: str) -> Path:
-    """Compile the application for ``plant`` and install its extension next to this file."""
-    cfg_dir = ROOT / "build" / "firmware" / plant
+def build(node: str) -> Path:
+    """Compile the application of node description ``node`` and install its extension here.
+
+    Parameters
+    ----------
+    node : str
+        Name of the node description (``firmware/config/<node>.toml``), whose header
+        ``build/firmware/<node>/wnc_app_config.h`` was generated before.
+
+    Returns
+    -------
+    pathlib.Path
+        The installed extension.
+    """
+    cfg_dir = ROOT / "build" / "firmware" / node
     if not (cfg_dir / "wnc_app_config.h").is_file():
         raise SystemExit(f"{cfg_dir}/wnc_app_config.h missing: run make firmware-app first")
-    out = ROOT / "build" / "node" / plant
+    out = ROOT / "build" / "node" / node
     out.mkdir(parents=True, exist_ok=True)
     includes = [*INCLUDE_DIRS, APP, HOST, cfg_dir, NODE_SOURCE.parent]
     objects = []
@@ -93,7 +107,7 @@ def build(plant: str) -> Path:
     ffi = FFI()
     ffi.cdef(node_cdef())
     ffi.set_source(
-        f"emulator.node._app_{plant}",
+        module_name(node),
         '#include "_host_node.h"\n',
         include_dirs=[str(d) for d in includes],
         extra_objects=objects,

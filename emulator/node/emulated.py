@@ -17,6 +17,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from emulator.node.image_name import module_suffix
 from ground.node.interface import NodeOutput, NodeStatus
 from ground.protocol.node_config import NodeConfig
 
@@ -25,12 +26,13 @@ __all__ = ["EmulatedNode"]
 _TICK_MOD = 1 << 32
 
 
-def _module(plant: str) -> Any:
+def _module(node: str) -> Any:
     try:
-        return importlib.import_module(f"emulator.node._app_{plant}")
+        # the literal head keeps the import visible to tests/test_architecture.py
+        return importlib.import_module(f"emulator.node._app_{module_suffix(node)}")
     except ImportError as exc:
         raise ImportError(
-            f"host build of the firmware app for {plant!r} missing; run `make build` ({exc})"
+            f"host build of the firmware app for {node!r} missing; run `make build` ({exc})"
         ) from None
 
 
@@ -40,7 +42,8 @@ class EmulatedNode:
     Parameters
     ----------
     cfg : NodeConfig
-        The node description (``firmware/config/<plant>.toml``) the firmware was built from.
+        The node description (``firmware/config/<name>.toml``) the firmware was built from; its
+        name (:attr:`~ground.protocol.node_config.NodeConfig.node_name`) selects the host image.
     t0_s : float
         Timeline instant at which the board "powers up" (first tick one T_sub later, as the
         board's timer).
@@ -66,7 +69,7 @@ class EmulatedNode:
         shared_uart: bool = True,
         key: bytes | None = None,
     ) -> None:
-        mod = _module(cfg.plant)
+        mod = _module(cfg.node_name)
         self._ffi, self._lib = mod.ffi, mod.lib
         if (self._lib.WNC_APP_N_MEASURED, self._lib.WNC_APP_N_COMMANDS) != (
             len(cfg.measured),

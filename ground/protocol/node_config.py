@@ -140,6 +140,11 @@ class NodeConfig:
     measured_groups, command_groups : tuple of tuple of str
         Slot groups of each direction (signal names; consecutive runs of the signal order); each
         group travels in one frame per slot. Empty: one signal per slot, the thesis layout.
+    name : str
+        Name of the node description: the file's stem (``"quadrotor-grouped"``), set by
+        :func:`load_node_config`; empty for a description built in code. Several descriptions
+        may share one plant, so build products (the host image of ``emulator/node``) are named
+        after it, not after ``plant`` (:attr:`node_name`).
     """
 
     plant: str
@@ -159,6 +164,12 @@ class NodeConfig:
     estimator: str = "none"
     measured_groups: tuple[tuple[str, ...], ...] = ()
     command_groups: tuple[tuple[str, ...], ...] = ()
+    name: str = ""
+
+    @property
+    def node_name(self) -> str:
+        """The description's name, or the plant's when it has none (built in code)."""
+        return self.name or self.plant
 
     @property
     def sub_s(self) -> float:
@@ -395,6 +406,7 @@ def load_node_config(path_or_plant: str | Path) -> NodeConfig:
             measured=tuple(Measured(**m) for m in raw["measured"]),
             commands=tuple(Command(**c) for c in raw["command"]),
             estimator=str(raw.get("estimator", "none")),
+            name=path.stem,
         )
     except (KeyError, TypeError) as exc:
         raise ValueError(f"{path}: incomplete node description ({exc})") from None
