@@ -1,15 +1,17 @@
 """Measured delays of a co-simulation run (issue 5, item 4).
 
 Definitions (times on the timeline; ``S_c`` = instant the transmitter sampled cycle ``c``, read
-from the first frame of that cycle the node emitted, decoded with the C codec):
+from the first frame of that cycle the node emitted, decoded with the C codec: a WNC_SLOT, a
+WNC_GROUP of a grouped node, or the completion frame):
 
 * **sample-to-release** of cycle ``c``: ``R_c − S_c`` with ``R_c`` the receiver's scheduled
   release instant (``t_release`` of ``wnc_rx``, converted from receiver ticks) — by
-  ``firmware/core/wnc_rx.h`` equal to ``(n_s+1)·T_s + guard + d_floor``; and the *actual* release
+  ``firmware/core/wnc_rx.h`` equal to ``(n_g+1)·T_s + guard + d_floor`` (n_g slot groups;
+  n_g = n_s signals in the thesis layout); and the *actual* release
   instant (the receiver's tick that released it), later by less than one tick ``T_s/r_p``;
 * **end-to-end** of the reconstructed signals: with delayed quadratic interpolation the
   reconstruction passes through ``φ_c`` at ``R_{c+2}`` (local time s = 0 of the segment pushed
-  at ``R_{c+2}``), so the delay of sample ``c`` is ``R_{c+2} − S_c = 3(n_s+1)T_s + guard +
+  at ``R_{c+2}``), so the delay of sample ``c`` is ``R_{c+2} − S_c = 3(n_g+1)T_s + guard +
   d_floor`` (ZOH: ``R_c − S_c``). All signals of a link share it (they are released together);
   it is counted only when cycles ``c … c+2`` are complete;
 * **fitted delay** per signal (independent check): the shift ``d`` minimizing the RMS of
@@ -35,6 +37,10 @@ __all__ = ["cycle_sample_times", "fitted_delay_s", "link_report", "summary_stats
 
 Array = NDArray[np.float64]
 
+#: Frames of a cycle whose first one dates its sample: one signal (thesis layout), a slot group
+#: (issue 16: without it a grouped cycle would be dated by its completion frame, T_s late), DONE.
+_CYCLE_FRAMES = (FrameKind.SLOT, FrameKind.GROUP, FrameKind.DONE)
+
 
 def cycle_sample_times(
     sent: Sequence[tuple[float, bytes]], key: bytes | None = None
@@ -57,7 +63,7 @@ def cycle_sample_times(
     first: dict[int, float] = {}
     for t, frame in sent:
         for fr in dec.push(frame):
-            if fr.kind in (FrameKind.SLOT, FrameKind.DONE) and fr.cycle not in first:
+            if fr.kind in _CYCLE_FRAMES and fr.cycle not in first:
                 first[fr.cycle] = t
     return first
 
@@ -113,7 +119,7 @@ def link_report(
     releases : sequence of (t_actual, cycle, t_scheduled or None, complete)
         One entry per released vector.
     cycle_s : float
-        Cycle length ``(n_s+1)·T_s``.
+        Cycle length ``(n_g+1)·T_s``.
     tick_s : float
         Receiver tick ``T_s/r_p`` (the resolution of the actual release).
     extra_cycles : int
