@@ -1,4 +1,4 @@
-"""cffi (API mode) build of the plant-side firmware on the host board, one extension per node description.
+"""cffi (API mode) build of the plant-side firmware on the host board, one per node description.
 
 ``python -m emulator.node._build NODE`` compiles, with the core's strict flags, the board's own
 main loop (``firmware/app/wnc_main.c``, board-in-the-loop variant ``WNC_APP_HIL=1``: sensors and
