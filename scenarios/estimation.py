@@ -68,10 +68,7 @@ def command_floor_ticks(cfg: NodeConfig, params: RadioParams | None, signed: boo
         frame = tx.tick(tx.next_due, zeros)
         if frame is not None:
             lengths.add(len(frame))
-    shortest = min(lengths)
-    floor_s = (
-        params.cca_s + params.turnaround_s + params.frame_airtime_s(params.psdu_bytes(shortest))
-    )
+    floor_s = params.min_frame_delay_s(params.psdu_bytes(min(lengths)))
     return round(floor_s * cfg.tick_hz)
 
 

@@ -319,6 +319,31 @@ class RadioParams:
         """
         return (self.shr_phr_bytes + psdu_bytes) * self.byte_s
 
+    def min_frame_delay_s(self, psdu_bytes: int) -> float:
+        """Smallest one-way delay of a data frame: CCA + turnaround + its PPDU, no backoff.
+
+        A receiver of the transmission scheme locks on the smallest delay of its link's frames
+        (``wnc_rx.h``: the documented constant ``d_floor``), which is this value for the
+        shortest frame of the link.
+
+        Parameters
+        ----------
+        psdu_bytes : int
+            PSDU length of the frame, in bytes (:meth:`psdu_bytes`).
+
+        Returns
+        -------
+        float
+            Delay from the send request to the end of the frame on air, in s.
+
+        Examples
+        --------
+        >>> p = load_radio_params()
+        >>> round(p.min_frame_delay_s(p.psdu_bytes(30)) * 1e6)  # 128 + 192 + 1504 µs
+        1824
+        """
+        return self.cca_s + self.turnaround_s + self.frame_airtime_s(psdu_bytes)
+
     # ---------------------------------------------------------------- variants
     def replace(self, **changes: float | int) -> RadioParams:
         """Return a copy with some fields replaced (integers where the field is an integer).

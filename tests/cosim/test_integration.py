@@ -47,8 +47,7 @@ DT_REF = 0.0005  # s: reference grid, divides the node tick; delays rounded to i
 def _d_floor_s(frames: list[tuple[float, bytes]]) -> float:
     """Smallest frame delay of the radio: CCA + turnaround + airtime of the shortest frame."""
     p = load_radio_params()
-    shortest = min(len(f) for _, f in frames)
-    return p.cca_s + p.turnaround_s + p.frame_airtime_s(p.psdu_bytes(shortest))
+    return p.min_frame_delay_s(p.psdu_bytes(min(len(f) for _, f in frames)))
 
 
 @pytest.fixture(scope="module")
