@@ -215,10 +215,8 @@ class EmulatedNode:
         co-simulation needs the number, not the count of releases: after a resynchronization
         the k-th release is not cycle k.
         """
-        self._lib.wncn_counters(self._node, self._cnt)
-        if self._cnt.released == 0:
-            return -1
-        return int(self._cnt.last_cycle)
+        cycle, _ = self.last_release()  # reads the counters once; `released` from that read
+        return cycle if self._cnt.released else -1
 
     def counters(self) -> dict[str, int]:
         """All counters of the node (receiver, decoder, transmitter, application)."""
