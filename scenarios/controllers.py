@@ -27,6 +27,7 @@ from plants.base import LinearModel, OperatingPoint
 
 __all__ = [
     "DATA_PATH",
+    "QUAD_GAINS",
     "LoopDesign",
     "crane_loop",
     "link_delays_s",
@@ -245,18 +246,51 @@ def quadrotor_precompensator(
     return A_w, B_w, {(0, 0): (C_W, zero), (1, 1): (C_K, zero.copy())}
 
 
+#: Gain sets of the climb in ``data/scenarios.toml``: ``(k2, ρ, δρ)`` keys and the total delay
+#: τ1 + τ2 each was designed for (``None``: the thesis's §5.4 set, printed for its own layout).
+QUAD_GAINS: dict[str, str] = {"thesis": "quad", "grouped": "quad_grouped"}
+
+
 @lru_cache(maxsize=4)
-def quadrotor_loop(cfg: NodeConfig) -> LoopDesign:
-    """The §5.4 quadrotor loop at the horizontal-cruise trim (see module docstring; cached)."""
+def quadrotor_loop(cfg: NodeConfig, gains: str = "thesis") -> LoopDesign:
+    """The §5.4 quadrotor loop at the horizontal-cruise trim (see module docstring; cached).
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        Node description: its link timing and slot groups give τ1, τ2 (:func:`link_delays_s`).
+    gains : str
+        Gain set (:data:`QUAD_GAINS`): ``"thesis"`` the §5.4 ``(k2, ρ, δρ)``; ``"grouped"`` the
+        same procedure (§5.3.2) run for the grouped node's smaller delays.
+
+    Returns
+    -------
+    LoopDesign
+
+    Raises
+    ------
+    ValueError
+        For an unknown gain set, or a set designed for another total delay than the node's
+        (``<prefix>_tau_s`` in the data file, where the set names one).
+    """
     from ground.controller.design.quadrotor import QuadrotorDesign
     from plants.registry import get_plant
 
+    if gains not in QUAD_GAINS:
+        raise ValueError(f"unknown quadrotor gain set {gains!r}; known: {', '.join(QUAD_GAINS)}")
+    key = QUAD_GAINS[gains]
     d = scenario_data()
     plant = get_plant("quadrotor")
     op = plant.trim(vx_m_s=float(d["quad_trim_vx"]), vz_m_s=0.0)
     lm = plant.linearize(op)
     tau_u, tau_psi = link_delays_s(cfg)
-    params = [*d["quad_k2"], d["quad_rho"], d["quad_delta_rho"]]
+    designed_s = d.get(f"{key}_tau_s")
+    if designed_s is not None and abs(float(designed_s) - (tau_u + tau_psi)) > 1e-9:
+        raise ValueError(
+            f"gain set {gains!r} was designed for tau1 + tau2 = {float(designed_s):g} s, the node "
+            f"{cfg.node_name!r} has {tau_u + tau_psi:g} s"
+        )
+    params = [*d[f"{key}_k2"], d[f"{key}_rho"], d[f"{key}_delta_rho"]]
     K = QuadrotorDesign(float(d["quad_trim_vx"]), 0.0).gains(params)[0]
     A_w, B_w, outputs = quadrotor_precompensator(lm, K, list(d["quad_T_lags"]))
     return LoopDesign(
@@ -271,6 +305,7 @@ def quadrotor_loop(cfg: NodeConfig) -> LoopDesign:
         tau_u_s=tau_u,
         tau_psi_s=tau_psi,
         info={
+            "gains": gains,
             "K": K.tolist(),
             "tau1_s": tau_u,
             "tau2_s": tau_psi,

@@ -44,9 +44,18 @@ from scenarios.estimation import (
 )
 from scenarios.registry import ScenarioOptions, ScenarioResult
 
-__all__ = ["quadrotor_climb", "quadrotor_command", "quadrotor_contours"]
+__all__ = ["CLIMB_NODES", "quadrotor_climb", "quadrotor_command", "quadrotor_contours"]
 
 Array = NDArray[np.float64]
+
+#: ``--groups`` of the climb: the plant-side node description and the gain set designed for its
+#: delays (:data:`scenarios.controllers.QUAD_GAINS`). ``signal``: the thesis layout, one signal
+#: per slot (τ1 = 0.09 s, τ2 = 0.21 s); ``one``: each direction's signals in one slot group
+#: (issue 16, τ1 = τ2 = 0.06 s), with the gains of the §5.3.2 procedure run for those delays.
+CLIMB_NODES: dict[str, tuple[str, str]] = {
+    "signal": ("quadrotor", "thesis"),
+    "one": ("quadrotor-grouped", "grouped"),
+}
 
 
 def quadrotor_command(alpha: Array, d: dict[str, Any]) -> Callable[[float], Array]:
@@ -91,6 +100,7 @@ def quadrotor_climb(
     quantize: bool = False,
     link: str | None = None,
     estimator: str | None = None,
+    groups: str | None = None,
 ) -> ScenarioResult:
     """Climbing manoeuvre of §5.4 (Figs 5.1–5.8) end to end.
 
@@ -116,11 +126,21 @@ def quadrotor_climb(
     estimator : str, optional
         ``"none"``, ``"kf"`` or ``"ukf"`` (:mod:`ground.node.estimation`); default: the node
         description's ``estimator``.
+    groups : str, optional
+        Slot groups of the plant-side node (:data:`CLIMB_NODES`): ``"signal"`` (default, the
+        thesis layout) or ``"one"`` (``firmware/config/quadrotor-grouped.toml`` and its own
+        controller gains). The emulated firmware only: a board bridge (``node_factory``) runs
+        the image of its own description.
 
     Returns
     -------
     ScenarioResult
         ``metrics`` (JSON-able), ``table`` (rows metric/ours/thesis), ``out_dir``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``groups``, or ``groups="one"`` with a board in the loop.
     """
     from ground.protocol.node_config import load_node_config
     from plants.disturbances import quadrotor_random_air
@@ -129,8 +149,14 @@ def quadrotor_climb(
 
     seed, duration_s = opts.seed, opts.duration_s
     d = scenario_data()
-    cfg = load_node_config("quadrotor")
-    loop = quadrotor_loop(cfg)
+    layout = "signal" if groups is None else groups
+    if layout not in CLIMB_NODES:
+        raise ValueError(f"--groups must be one of {', '.join(CLIMB_NODES)}, not {layout!r}")
+    if layout != "signal" and opts.node_factory is not None:
+        raise ValueError("--groups one runs the emulated firmware only (not a board image)")
+    node_name, gains = CLIMB_NODES[layout]
+    cfg = load_node_config(node_name)
+    loop = quadrotor_loop(cfg, gains)
     T = float(d["quad_duration"]) if duration_s is None else float(duration_s)
     dt = float(d["quad_dt"])
     plant = get_plant("quadrotor")
@@ -180,9 +206,15 @@ def quadrotor_climb(
         )
         eps[f"{name}_l2_pct"] = percent_error_l2(res.t, res.x[:, i], x_lin[:, i], ref.x[:, i])
     delays, delay_arrays = delay_block(run)
+    # Tracking: the velocities against the command itself (trim + δω), which the decoupled
+    # loop follows through h_i and τ1; with α = 0 it is the disturbance's effect alone.
+    cmd = np.array([omega(float(t)) for t in res.t])
+    track = res.x[:, 1:3] - loop.op.x[1:3] - cmd
     metrics = {
         "scenario": "quadrotor-climb",
         "thesis": "§5.4, Figs 5.1-5.8",
+        "node": cfg.node_name,
+        "groups": layout,
         "seed": seed,
         "duration_s": T,
         "dt_s": dt,
@@ -195,6 +227,7 @@ def quadrotor_climb(
         "voltage_range_V": [float(res.u_applied.min()), float(res.u_applied.max())],
         "max_abs_vx_error_vs_linear_m_s": float(np.abs(res.x[:, 1] - x_lin[:, 1]).max()),
         "max_abs_vz_error_vs_linear_m_s": float(np.abs(res.x[:, 2] - x_lin[:, 2]).max()),
+        "tracking_rms_error_m_s": np.sqrt(np.mean(track**2, axis=0)).tolist(),
         "delays": delays,
         "run": run_stats(run),
         **estimation_metrics(res, x_lin, delays, kind, stage, sensor_noise, quantize, link),

@@ -111,6 +111,12 @@ def _check_est(value: str) -> str | None:
     return check_estimator(value)
 
 
+def _check_groups(value: str) -> str | None:
+    from scenarios.quadrotor import CLIMB_NODES
+
+    return None if value in CLIMB_NODES else f"--groups must be one of {', '.join(CLIMB_NODES)}"
+
+
 def _positive(value: float) -> str | None:
     return None if value > 0 else "--psi-r must be > 0"
 
@@ -134,6 +140,14 @@ register_scenario(
             ),
             ExtraOption(
                 "estimator", str, "State estimator of the ground node: none, kf, ukf.", _check_est
+            ),
+            ExtraOption(
+                "groups",
+                str,
+                "Slot groups of the plant-side node: signal (thesis layout, default) or one "
+                "(all signals of a direction in one slot group, quadrotor-grouped.toml, with "
+                "gains designed for its delays).",
+                _check_groups,
             ),
             ExtraOption("alpha_1", float, "Command amplitude alpha_1, in m/s (default 0.5)."),
             ExtraOption("alpha_2", float, "Command amplitude alpha_2, in m/s (default 0.5)."),
