@@ -7,8 +7,9 @@
 * crane (§3.2.10–3.2.11): :func:`ground.controller.design.crane.design` (printed K of eq. 3.17,
   G of eq. 3.18).
 
-Delays come from the C core (:func:`ground.protocol.core.delay`, ``τ = 3(n_s+1)T_s`` per
-direction) for the link timing of ``firmware/config/<plant>.toml``. The runtime
+Delays come from the C core (:func:`ground.protocol.core.delay`, ``τ = 3(n_g+1)T_s`` per
+direction, n_g slot groups, n_g = n_s in the thesis layout) for the link timing and groups of
+the node description ``firmware/config/<node>.toml``. The runtime
 (:class:`ground.controller.runtime.RuntimeController`) ticks at the node tick ``T_s/r_p``.
 """
 
