@@ -345,6 +345,7 @@ class Decoder:
     def __init__(self, key: bytes | None = None) -> None:
         self._d = ffi.new("wnc_dec_t *")
         self._out = ffi.new("wnc_frame_t *")
+        self._res = ffi.new("int *")
         lib.wnc_dec_init(self._d)
         self._key: Any = None  # key and replay state, alive while the decoder points to them
         self._signing: Any = None
@@ -369,10 +370,20 @@ class Decoder:
         list of Frame
             Valid frames, in order. Rejections are only counted (see :attr:`counters`).
         """
+        # wnc_dec_push_bytes: the same state machine as byte-by-byte wnc_dec_push, one cffi call
+        # per completed or rejected frame instead of one per byte (the co-simulation's delay
+        # analysis decodes every frame a run sent).
         frames = []
-        for byte in data:
-            if lib.wnc_dec_push(self._d, byte, self._out) == 1:
-                frames.append(Frame._from_cdata(self._out))
+        buf = ffi.from_buffer("uint8_t[]", data)
+        res, d, out = self._res, self._d, self._out
+        pos, n = 0, len(buf)
+        while pos < n:
+            used = lib.wnc_dec_push_bytes(d, buf + pos, n - pos, out, res)
+            if used == 0:  # only for invalid arguments, which this object never passes
+                raise WncError("wnc_dec_push_bytes", int(res[0]))
+            pos += used
+            if res[0] == 1:
+                frames.append(Frame._from_cdata(out))
         return frames
 
     @property

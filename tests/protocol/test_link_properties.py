@@ -186,3 +186,25 @@ def test_mutated_frames_are_rejected_and_decoder_resyncs(
     after = dec.counters
     assert all(after[k] >= before[k] for k in after)
     assert dec.rejected + after["bytes_discarded"] > 0
+
+
+@_SETTINGS
+@given(pieces=st.lists(_PIECES, max_size=12), chunk=st.integers(1, 64), signed=st.booleans())
+def test_decoder_push_equals_byte_by_byte(
+    pieces: list[bytes | tuple[str, int]], chunk: int, signed: bool
+) -> None:
+    """``Decoder.push`` (``wnc_dec_push_bytes`` in runs) returns the frames and counts of the
+    core's byte-at-a-time ``wnc_dec_push``, whatever the chunking of the stream (and with a
+    key, where the unsigned frames are counted as bad signatures)."""
+    valid = _valid_frames()
+    stream = b"".join(valid[p[1]] if isinstance(p, tuple) else p for p in pieces)
+    key = bytes(range(32)) if signed else None
+    ref = core.Decoder(key)
+    want = []
+    for byte in stream:
+        if core.lib.wnc_dec_push(ref._d, byte, ref._out) == 1:
+            want.append(core.Frame._from_cdata(ref._out))
+    dec = core.Decoder(key)
+    got = [f for i in range(0, len(stream), chunk) for f in dec.push(stream[i : i + chunk])]
+    assert got == want
+    assert dec.counters == ref.counters
