@@ -4,8 +4,11 @@ The sweep is ``wnc sweep quadrotor-climb --grid alpha_1=0.5:2:8 --grid alpha_2=0
 command amplitudes, thesis duration 7 s, seed 1), run through the command line in a fresh
 process per worker count, so that each figure includes the cluster start-up and one loop design
 per worker process. Prints the wall time of each, their ratio (acceptance: 2 workers <= 0.6 x
-1 worker), the 1-min load average before and after each run (the machine is shared), and checks
-that both stores hold the same values.
+1 worker), the CPU seconds of the whole run (the command, its Dask nanny and worker processes:
+``resource.getrusage(RUSAGE_CHILDREN)``, user + system, around it), the 1-min load average before
+and after each run (the machine is shared), and checks that both stores hold the same values.
+With ``--warmup`` one `wnc sim quadrotor-climb` runs first (unmeasured), so that neither timed
+run pays the first reading of the files and libraries from disk.
 
 Run: ``.venv/bin/python bench/sweep/bench_sweep.py [--workers 1,2] [--json]``
 (``make bench-sweep``).
@@ -16,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -31,13 +35,18 @@ GRID = ["--grid", "alpha_1=0.5:2:8", "--grid", "alpha_2=0.5:2:8"]
 def _run(workers: int, out: Path) -> dict[str, float]:
     wnc = Path(sys.executable).with_name("wnc")
     load0 = os.getloadavg()[0]
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     cmd = [str(wnc), "sweep", "quadrotor-climb", *GRID, "--workers", str(workers), "--out"]
     subprocess.run([*cmd, str(out), "--json"], check=True, stdout=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     return {
         "workers": workers,
         "wall_s": wall,
+        # every process of the run (the nanny and worker processes are the command's children,
+        # waited for before it exits, so their time is in its children's total)
+        "cpu_s": (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
         "load_before": load0,
         "load_after": os.getloadavg()[0],
     }
@@ -48,9 +57,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", default="1,2", help="Comma-separated worker counts.")
     ap.add_argument("--json", action="store_true", help="Print one JSON object.")
+    ap.add_argument("--warmup", action="store_true", help="Run `wnc sim` once first (untimed).")
     args = ap.parse_args()
     counts = [int(w) for w in args.workers.split(",")]
     from scenarios.sweep.store import open_dataset
+
+    if args.warmup:
+        wnc = Path(sys.executable).with_name("wnc")
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run(
+                [str(wnc), "sim", "quadrotor-climb", "--out", tmp, "--json"],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -70,7 +89,7 @@ def main() -> None:
         return
     for r in rows:
         print(
-            f"{r['workers']} worker(s): {r['wall_s']:.1f} s wall "
+            f"{r['workers']} worker(s): {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU "
             f"(load {r['load_before']:.2f} -> {r['load_after']:.2f})"
         )
     print(

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from scenarios.sweep.grid import iter_points, shape
-from scenarios.sweep.store import STORE, SweepSpec, SweepStore
+from scenarios.sweep.store import FLUSH_S, STORE, SweepSpec, SweepStore
 
 __all__ = ["Progress", "SweepRun", "default_workers", "plan", "run_sweep"]
 
@@ -189,6 +189,7 @@ def run_sweep(
     total = int(np.prod(shape(spec.axes)))
     run = SweepRun(total=total, skipped=total - len(todo))
     if not todo:
+        store.flush()  # a group behind its journal (killed between two flushes) catches up
         return run
     dims = shape(spec.axes)
     points = dict(iter_points(spec.axes))
@@ -204,7 +205,7 @@ def run_sweep(
             fut = client.submit(run_point, spec.scenario, assignment, key=key)
             futures[fut.key] = (index, flat)
             submitted.append(fut)
-        started = time.perf_counter()
+        started = last_flush = time.perf_counter()
         pending = as_completed(submitted)
         try:
             for fut in pending:
@@ -213,8 +214,14 @@ def run_sweep(
                     metrics = fut.result()
                 except ValueError as exc:
                     raise ValueError(f"point {_describe_point(points[index])}: {exc}") from None
-                run.dropped += store.write(index, metrics)
+                # Finished once journaled; the zarr group follows at most FLUSH_S later (and at
+                # every exit, below): rewriting it per point would cost the client as much as a
+                # worker's point.
+                run.dropped += store.write(index, metrics, flush=False)
                 run.written.append(flat)
+                if time.perf_counter() - last_flush >= FLUSH_S:
+                    store.flush()
+                    last_flush = time.perf_counter()
                 if progress is not None:
                     n = len(run.written)
                     rate = (time.perf_counter() - started) / n
@@ -225,10 +232,13 @@ def run_sweep(
             for name in ("distributed", "tornado", "asyncio"):
                 logging.getLogger(name).setLevel(logging.CRITICAL)
             client.cancel(submitted)
+            store.flush()
             raise
         except BaseException:
             client.cancel(submitted)
+            store.flush()
             raise
+        store.flush()
     run.wall_s = time.perf_counter() - t0
     return run
 

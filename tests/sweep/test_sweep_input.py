@@ -4,6 +4,7 @@ journal and its refusal of another sweep. No scenario runs here (fast)."""
 from __future__ import annotations
 
 import json
+import math
 import socket
 
 import numpy as np
@@ -123,6 +124,30 @@ def test_store_journal_and_resume(tmp_path):
     assert ds["metric.seed"].values[0].tolist() == [1.0, 2.0, 3.0]  # a metric named like an axis
     assert ds["done"].values.tolist() == [[1, 1, 1], [1, 0, 0]]
     assert json.loads(ds.attrs["wnc_sweep"])["axes"] == ["alpha_1=0.5:1.0:2", "seed=1.0:3.0:3"]
+
+
+def test_store_group_catches_up_with_its_journal(tmp_path):
+    """Points journaled without a flush (a sweep killed between two flushes) are finished, and
+    the next flush (``--resume``) writes them; NaN and infinities survive the strict-JSON
+    journal."""
+    spec = _spec()
+    store = SweepStore(tmp_path, spec)
+    points = list(iter_points(spec.axes))
+    store.write(points[0][0], {"eps": 0.25, "gain": math.inf})  # flushed (creates the group)
+    for index, p in points[1:4]:
+        store.write(index, {"eps": p["seed"] / 3.0, "gain": math.nan}, flush=False)
+    for line in (tmp_path / JOURNAL).read_text().splitlines():
+        json.loads(line, parse_constant=lambda c: pytest.fail(f"non-strict JSON {c}"))
+    behind = open_dataset(tmp_path)
+    assert behind["done"].values.tolist() == [[1, 0, 0], [0, 0, 0]]  # killed here
+    again = SweepStore(tmp_path, spec)
+    assert again.finished() == {0, 1, 2, 3}
+    again.flush()
+    ds = open_dataset(tmp_path)
+    assert ds["done"].values.tolist() == [[1, 1, 1], [1, 0, 0]]
+    assert ds["eps"].values[0].tolist() == [0.25, 2.0 / 3.0, 1.0]  # bit for bit
+    assert ds["eps"].values[1, 0] == 1.0 / 3.0
+    assert ds["gain"].values[0, 0] == math.inf and np.isnan(ds["gain"].values[0, 1])
 
 
 def test_store_refuses_another_sweep(tmp_path):
