@@ -26,7 +26,8 @@ ALLOWED: dict[str, set[str]] = {
     "ground.controller": {"ground.protocol", "plants"},
     "ground.node": {"ground.protocol", "ground.controller"},
     "ground.station": {"ground.protocol", "ground.controller", "ground.node"},
-    "emulator.radio": set(),
+    # the radio bridge opens its serial ports with the protocol layer's opener (the station's)
+    "emulator.radio": {"ground.protocol"},
     # the real-time plant side shares the station's serial-port and real-time helpers
     "emulator.node": {"ground.protocol", "ground.node", "ground.station"},
     "emulator.cosim": {

@@ -50,6 +50,7 @@ import numpy as np
 
 from emulator.radio.network import RadioNetwork
 from emulator.radio.params import RadioParams, load_radio_params
+from ground.protocol.serial_port import SerialPortError, open_serial_port
 
 __all__ = [
     "BridgeConfig",
@@ -311,24 +312,10 @@ def open_serial(path: str, baud: int) -> SerialEnd:
     BridgeError
         If the path does not exist, is not a tty, or cannot be opened (busy, permission).
     """
-    import serial  # pyserial: termios set-up (raw, baud) and the exclusive lock
-
-    if not os.path.exists(path):
-        raise BridgeError(f"{path} does not exist")
     try:
-        fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-    except OSError as exc:
-        raise BridgeError(f"cannot open {path}: {exc.strerror}") from None
-    try:
-        is_tty = os.isatty(fd)
-    finally:
-        os.close(fd)
-    if not is_tty:
-        raise BridgeError(f"{path} is not a serial device (not a tty)")
-    try:
-        port = serial.Serial(path, baudrate=baud, timeout=0, exclusive=True)
-    except (serial.SerialException, ValueError, OSError) as exc:
-        raise BridgeError(f"cannot open {path} (busy or not configurable): {exc}") from None
+        port = open_serial_port(path, baud)
+    except SerialPortError as exc:
+        raise BridgeError(str(exc)) from None
     return SerialEnd(port.fileno(), path, [port])
 
 

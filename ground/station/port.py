@@ -8,6 +8,8 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
+from ground.protocol.serial_port import SerialPortError, open_serial_port
+
 __all__ = ["RadioPort", "StationError", "open_radio", "parse_radio", "read_available"]
 
 #: Baud rate when the spec gives none (the node descriptions' radio UART, 250 kbit/s).
@@ -100,24 +102,10 @@ def open_radio(path: str, baud: int) -> RadioPort:
     StationError
         If the path does not exist, is not a tty, or is busy or cannot be configured.
     """
-    import serial  # pyserial: termios set-up (raw, baud) and the exclusive lock (flock)
-
-    if not os.path.exists(path):
-        raise StationError(f"radio port {path} does not exist")
     try:
-        fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-    except OSError as exc:
-        raise StationError(f"cannot open radio port {path}: {exc.strerror}") from None
-    try:
-        is_tty = os.isatty(fd)
-    finally:
-        os.close(fd)
-    if not is_tty:
-        raise StationError(f"radio port {path} is not a serial device (not a tty)")
-    try:
-        port = serial.Serial(path, baudrate=baud, timeout=0, exclusive=True)
-    except (serial.SerialException, ValueError, OSError) as exc:
-        raise StationError(f"radio port {path} is busy or cannot be configured ({exc})") from None
+        port = open_serial_port(path, baud, "radio port ")
+    except SerialPortError as exc:
+        raise StationError(str(exc)) from None
     # Bytes that queued up before we opened the port belong to no cycle we will run: dropped
     # (a backlog of old frames made the receiver re-lock dozens of times at start).
     port.reset_input_buffer()
