@@ -1,4 +1,5 @@
-"""The estimator stage per released cycle: start, partial update, pure prediction, reset."""
+"""The estimator stage per released cycle: start, partial update, pure prediction, reset; the
+UKF's propagation run ahead of the release gives the same estimate bit for bit."""
 
 from __future__ import annotations
 
@@ -142,3 +143,59 @@ def test_none_builds_no_stage_and_bad_kinds_are_rejected(setup) -> None:
         estimator_stage("ekf", cfg, lm, xi_bound=[0.1, 0.1])
     with pytest.raises(ValueError, match="plant"):
         estimator_stage("ukf", cfg, lm, xi_bound=[0.1, 0.1])
+
+
+# -- the UKF's propagation run ahead of the release (EstimatorStage.idle, the live station) --
+
+
+def _run(stage, cycles, idle: bool) -> tuple[list[np.ndarray], list[int]]:
+    rx = FakeReceiver()
+    out, staged = [], []
+    for c, (mask, z) in enumerate(cycles, start=1):
+        for j in range(N_SUB):
+            now = (c * N_SUB + j + 1) * SUB_TICKS
+            rx.due, rx.mask, rx.values = j == N_SUB - 1, mask, z
+            stage.before_release(rx, now)
+            if rx.due:
+                staged.append(stage.filter.staged_ticks or 0)
+                if stage.released(now, c, now - 300, 1 if mask == FULL else 2):
+                    out.append(stage.values.copy())
+            stage.sent(now, None)
+            if idle:
+                stage.idle()
+    return out, staged
+
+
+def test_staged_ukf_prediction_equals_the_prediction_at_the_release() -> None:
+    cfg = load_node_config("quadrotor")
+    plant = get_plant("quadrotor")
+    lm = plant.linearize(plant.trim(vx_m_s=1.0, vz_m_s=0.0))
+
+    def make():  # a fresh stage (the C receiver inside does not copy)
+        return estimator_stage(
+            "ukf", cfg, lm, xi_bound=[0.1, 0.1], plant=plant,
+            sigma=[0.03, 0.2, 0.2, 0.1, 10.0, 10.0], quant_step=[0.0] * 6, reset_cycles=3,
+        )  # fmt: skip
+
+    assert make().filter.stages
+    rng = np.random.default_rng(3)
+    masks = [FULL, FULL, 0b000111, FULL, 0, FULL, FULL, 0b110000, FULL]
+    cycles = [(m, lm.op.psi + rng.normal(size=6) * 0.02) for m in masks]
+    a, staged_a = _run(make(), cycles, idle=False)
+    b, staged_b = _run(make(), cycles, idle=True)
+    assert len(a) == len(b) >= len(cycles) - 1  # the first cycle may be before the history
+    for va, vb in zip(a, b, strict=True):
+        assert np.array_equal(va, vb)  # same floating-point operations, same order
+    assert set(staged_a) == {0}
+    # with idle() after every tick (two units each: the sigma points, then ticks) the whole
+    # cycle's propagation is done before every release after the filter's start
+    first = len(cycles) - len(b)  # the release that started the filter
+    assert staged_b[first] == 0 and all(n == N_SUB for n in staged_b[first + 1 :]), staged_b
+
+
+def test_kf_does_not_stage() -> None:
+    cfg = load_node_config("quadrotor")
+    plant = get_plant("quadrotor")
+    lm = plant.linearize(plant.trim())
+    stage = estimator_stage("kf", cfg, lm, xi_bound=[0.1, 0.1])
+    assert stage is not None and not stage.filter.stages and stage.idle() == 0

@@ -9,6 +9,12 @@ any number of rows; the unscented filter is :class:`~filterpy.kalman.UnscentedKa
 Our own code is only the initialization from a measurement and the batched propagation of the
 UKF's sigma points (filterpy calls ``fx`` once per point: 13 RK4 integrations of 14 ticks in
 Python per cycle, where one batched integration costs about a tenth).
+
+The UKF's propagation of a cycle (about 5 ms under load, more than one 5 ms tick) can run ahead
+of the release, one tick at a time (:meth:`CycleFilter.stage_tick`): the inputs of the next cycle
+are known to the ground before its release (they are the ground's own commands), so the live
+station spreads the integration over the cycle's ticks, after each tick's frame is written, and
+the release tick only finishes what is left. The result is the same as the prediction at once.
 """
 
 from __future__ import annotations
@@ -87,6 +93,26 @@ class CycleFilter(ABC):
         """
         z = np.asarray(psi, dtype=float)[rows]
         self._nis = self._update(z, np.diag(self._m.R[rows]), rows)
+
+    @property
+    def stages(self) -> bool:
+        """Whether the filter propagates ahead of the release (:meth:`stage_tick`)."""
+        return False
+
+    @property
+    def staged_ticks(self) -> int | None:
+        """Ticks propagated ahead (None: not started or not staging)."""
+        return None
+
+    def stage_tick(self, u: Array | None) -> None:
+        """Propagate one more tick ahead of the next prediction (a no-op for this filter).
+
+        Parameters
+        ----------
+        u : ndarray or None
+            Applied actuator values of the next tick (absolute); None to start.
+        """
+        return None  # a hook: a filter that cannot stage does nothing
 
     @property
     def nis(self) -> float:
@@ -229,35 +255,88 @@ class UkfFilter(CycleFilter):
         self._ukf.Q = model.Qc
         self._ukf.x = self._x_bar.copy()
         self._ukf.P = np.eye(n_x)
+        self._staged: Array | None = None  # sigma points propagated ahead (stage_tick)
+        self._staged_u: list[Array] = []
 
     def _hx(self, x: Array, rows: Rows | None = None) -> Array:
         psi = np.asarray(self._h(x), dtype=float)
         return psi if rows is None else psi[rows]
 
-    def _fx(self, x: Array, dt: float, u_applied: Array) -> Array:
+    def _tick(self, x: Array, u: Array) -> Array:
+        """One tick of RK4 with the tick's actuator value (batched over the sigma points)."""
         f, xi = self._f, self._xi_bar
         h = self._m.sub_s / self._n_rk
+        for _ in range(self._n_rk):
+            k1 = f(x, u, xi)
+            k2 = f(x + 0.5 * h * k1, u, xi)
+            k3 = f(x + 0.5 * h * k2, u, xi)
+            k4 = f(x + h * k3, u, xi)
+            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return x
+
+    def _fx(self, x: Array, dt: float, u_applied: Array) -> Array:
         x = np.array(x, dtype=float)
         for u in u_applied:
-            for _ in range(self._n_rk):
-                k1 = f(x, u, xi)
-                k2 = f(x + 0.5 * h * k1, u, xi)
-                k3 = f(x + 0.5 * h * k2, u, xi)
-                k4 = f(x + h * k3, u, xi)
-                x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            x = self._tick(x, u)
         return x
+
+    # -- the next cycle's propagation, tick by tick, between the ground node's ticks ----------
+    @property
+    def stages(self) -> bool:
+        """The propagation can run ahead of the release (:meth:`stage_tick`)."""
+        return True
+
+    @property
+    def staged_ticks(self) -> int | None:
+        """Ticks propagated ahead since the last step (None: not started)."""
+        return None if self._staged is None else len(self._staged_u)
+
+    def stage_tick(self, u: Array | None) -> None:
+        """Propagate the current sigma points by one more tick ahead of the next prediction.
+
+        The first call (``u`` None) draws the sigma points of the current estimate; each next
+        one integrates one tick with that tick's applied value. :meth:`predict` then only
+        integrates the ticks not yet staged: the result is the same, the work is spread over
+        the cycle's ticks (the live station calls this after a tick's frame is written).
+
+        Parameters
+        ----------
+        u : ndarray or None
+            Applied actuator values of the next tick (absolute); None to start.
+        """
+        if u is None or self._staged is None:
+            ukf = self._ukf
+            self._staged = np.array(ukf.points_fn.sigma_points(ukf.x, ukf.P), dtype=float)
+            self._staged_u = []
+            if u is None:
+                return
+        self._staged = self._tick(self._staged, u)
+        self._staged_u.append(np.array(u, dtype=float))
 
     def _set(self, dx: Array, P: Array) -> None:
         self._ukf.x = self._x_bar + dx
         self._ukf.P = P
+        self._staged = None
 
     def _predict(self, u: Array) -> None:
+        staged, done = self._staged, self._staged_u
+        self._staged = None
+        n = len(done)
+        if (
+            staged is not None
+            and n <= len(u)
+            and all(np.array_equal(a, b) for a, b in zip(done, u[:n], strict=False))
+        ):
+            rest = self._fx(staged, 0.0, u[n:])
+            self._ukf.predict(fx=lambda sigmas, dt: rest)
+            return
         self._ukf.predict(u_applied=u)  # each tick's value broadcasts over the sigma points
 
     def _update(self, z: Array, R: Array, rows: Rows) -> float:
         ukf = self._ukf
         ukf.update(z, R=R, rows=rows)
         ukf.P = 0.5 * (ukf.P + ukf.P.T)
+        self._staged = None
         return float(ukf.y @ ukf.SI @ ukf.y)
 
     @property

@@ -258,6 +258,43 @@ class EstimatorStage:
         st.pushed += 1
         return True
 
+    def idle(self, max_ticks: int = 2) -> int:
+        """Work between ticks: propagate the filter ahead towards the next release.
+
+        Runs up to ``max_ticks`` ticks of the next cycle's propagation with the applied values
+        already known (the first call after a step also draws the sigma points and counts as
+        one), for a filter that stages it (:attr:`CycleFilter.stages`; the UKF). The next
+        :meth:`released` then integrates only the rest: the estimate is the same with or without
+        these calls, only the work moves off the release tick.
+
+        Parameters
+        ----------
+        max_ticks : int
+            Most units of work (ticks, or the sigma-point draw) in this call.
+
+        Returns
+        -------
+        int
+            Units done (0: nothing to do).
+        """
+        filt = self.filter
+        if not (self._on and filt.stages):
+            return 0
+        done = 0
+        while done < max_ticks:
+            n = filt.staged_ticks
+            if n is None:
+                filt.stage_tick(None)
+            else:
+                if n >= self._n_sub:
+                    break
+                u = self.inputs.window(self._k_last + n, 1)
+                if u is None:
+                    break
+                filt.stage_tick(u[0])
+            done += 1
+        return done
+
     def _start(self, k_s: int) -> bool:
         self.filter.init(self._z)
         self._on = True
