@@ -21,6 +21,8 @@ app = typer.Typer(
 
 #: Command profiles of --profile: name -> scenario whose command it is.
 PROFILES = ("quadrotor-climb",)
+#: State estimators of --estimator (ground.node.estimation.ESTIMATORS, without its imports).
+ESTIMATORS = ("none", "kf", "ukf")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 _RECORD = typer.Option(None, "--record", help="Write the run to this folder.")
 _OUT = typer.Option(..., "--out", help="Controller file to write (JSON).")
@@ -51,6 +53,40 @@ def _profile(name: str | None) -> Any:
         d = scenario_data()
         return quadrotor_command(np.asarray(d["quad_alpha"], dtype=float), d)
     raise AssertionError(name)  # checked before
+
+
+def check_switching_options(
+    controller: str | None,
+    bank: str | None,
+    trim: str | None,
+    eps_s: float | None,
+    estimator: str | None,
+) -> str | None:
+    """The first bad option among ``--controller/--bank/--trim/--eps-s/--estimator``, or None.
+
+    Parameters
+    ----------
+    controller, bank, trim, eps_s, estimator
+        The options as given.
+
+    Returns
+    -------
+    str or None
+
+    Examples
+    --------
+    >>> check_switching_options(None, None, None, None, None)
+    'give one of --controller FILE or --bank FILE'
+    """
+    if (controller is None) == (bank is None):
+        return "give one of --controller FILE or --bank FILE"
+    if bank is None and (trim is not None or eps_s is not None):
+        return "--trim and --eps-s apply with --bank only"
+    if eps_s is not None and not (math.isfinite(eps_s) and 0.0 < eps_s < 1.0):
+        return f"--eps-s must be a number in (0, 1) (got {eps_s})"
+    if estimator is not None and estimator not in ESTIMATORS:
+        return f"--estimator must be one of {', '.join(ESTIMATORS)} (got {estimator!r})"
+    return None
 
 
 def check_options(
@@ -126,7 +162,7 @@ class StderrEvents:
 @app.command("run")
 def run(
     node: str = typer.Option(..., "--node", help="Node description TOML (or a plant name)."),
-    controller: str = typer.Option(..., "--controller", help="Controller file (JSON)."),
+    controller: str = typer.Option(None, "--controller", help="Controller file (JSON); or --bank."),
     radio: str = typer.Option(..., "--radio", help="Radio port serial:PATH or serial:PATH:BAUD."),
     duration: float = typer.Option(None, "--duration", help="Run time, s (default: until ^C)."),
     record: Path = _RECORD,
@@ -157,6 +193,23 @@ def run(
     mavlink_rate: float = typer.Option(
         10.0, "--mavlink-rate", help="Rate of the NAMED_VALUE_FLOAT messages, Hz (0-50)."
     ),
+    bank: str = typer.Option(
+        None,
+        "--bank",
+        help="Controller bank (JSON) instead of --controller: the switching supervisor runs "
+        'and takes {"trim": [vx, vz]} requests on wnc/<name>/command.',
+    ),
+    trim: str = typer.Option(
+        None, "--trim", help="With --bank: trim VX,VZ (m/s) the plant rests at at the start."
+    ),
+    eps_s: float = typer.Option(
+        None,
+        "--eps-s",
+        help="With --bank: eps_s of the settling wait, in (0, 1) (default the bank's).",
+    ),
+    estimator: str = typer.Option(
+        None, "--estimator", help="State estimator: none, kf, ukf (default the node description's)."
+    ),
 ) -> None:
     """Run the ground node in real time: receive, reconstruct, control, transmit.
 
@@ -177,16 +230,28 @@ def run(
             parse_udpout(mavlink)
         except ValueError as exc:
             problem = str(exc)
+    problem = problem or check_switching_options(controller, bank, trim, eps_s, estimator)
     if problem:
         raise _fail(problem)
+    from ground.cli.station_setup import build_estimator, build_switching, parse_trim_option
     from ground.controller.runtime import RuntimeController
-    from ground.station.inputs import load_inputs
+    from ground.station.inputs import load_inputs, load_node
     from ground.station.loop import Station, StationOptions
     from ground.station.port import StationError, open_radio, parse_radio
 
+    switching = None
     try:
         path, baud = parse_radio(radio)
-        inputs = load_inputs(node, controller)
+        start_trim = parse_trim_option(trim)
+        if bank is not None:
+            inputs, switching = build_switching(load_node(node), bank, start_trim, eps_s)
+        else:
+            inputs = load_inputs(node, controller)
+        kind = inputs.cfg.estimator if estimator is None else estimator
+        lm = None
+        if switching is not None:
+            lm = {p.name: p.controller.lm for p in switching.sup.bank.points}[inputs.name]
+        stage = build_estimator(kind, inputs.cfg, inputs.controller_file, lm)
         if record is not None and record.exists() and not record.is_dir():
             raise StationError(f"--record {record} exists and is not a folder")
         port = open_radio(path, baud)
@@ -194,7 +259,10 @@ def run(
         raise _fail(str(exc)) from None
     outputs: list[Any] = []
     try:
-        ctrl = RuntimeController.from_controller_file(inputs.controller_file, inputs.cfg.sub_s)
+        if switching is not None:
+            ctrl: Any = switching.sup
+        else:
+            ctrl = RuntimeController.from_controller_file(inputs.controller_file, inputs.cfg.sub_s)
         opts = StationOptions(
             node_name=name,
             late_bound_s=late_bound_ms * 1e-3,
@@ -243,7 +311,9 @@ def run(
 
             outputs.append(EventLog(record))
         signal.signal(signal.SIGTERM, _on_sigterm)
-        station = Station(inputs, ctrl, port.fd, opts, outputs, commands)
+        station = Station(
+            inputs, ctrl, port.fd, opts, outputs, commands, switching=switching, estimator=stage
+        )
         try:
             use_realtime_priority(rt_priority)
         except StationError as exc:

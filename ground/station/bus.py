@@ -8,7 +8,9 @@ Key expressions, ``<node>`` the station's ``--name``:
 * ``wnc/<node>/events`` — one JSON object per event (link loss/recovery, late ticks, stop ...);
 * ``wnc/<node>/command`` — subscribed: ``{"omega": [...]}`` sets the external command (in the
   controller's units, one value per channel), ``{"stop": true}`` drives the commands to the
-  node's safe values and holds them; anything else is rejected with a ``bad_command`` event;
+  node's safe values and holds them, ``{"trim": [vx, vz]}`` asks the switching supervisor for a
+  new trim (m/s; :mod:`ground.station.switching`); anything else is rejected with a
+  ``bad_command`` event;
 * ``wnc/<node>/config`` — a queryable answering the node description and controller summary.
 
 Peer mode by default with explicit endpoints (``--zenoh-listen tcp/127.0.0.1:7447``,
@@ -39,7 +41,8 @@ def check_command(data: bytes, n_omega: int) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``{"omega": [floats]}``, ``{"stop": True}`` or ``{"invalid": str}``.
+        ``{"omega": [floats]}``, ``{"trim": [vx, vz]}``, ``{"stop": True}`` or
+        ``{"invalid": str}``.
 
     Examples
     --------
@@ -47,6 +50,8 @@ def check_command(data: bytes, n_omega: int) -> dict[str, Any]:
     {'omega': [0.5, 0.1]}
     >>> check_command(b'{"omega": [1]}', 2)["invalid"]
     'omega must be a list of 2 finite numbers'
+    >>> check_command(b'{"trim": [1.5, 0.5]}', 2)
+    {'trim': [1.5, 0.5]}
     """
     try:
         msg = json.loads(data)
@@ -56,16 +61,25 @@ def check_command(data: bytes, n_omega: int) -> dict[str, Any]:
         return {"invalid": "a command must be a JSON object"}
     if msg.get("stop") is True and len(msg) == 1:
         return {"stop": True}
-    omega = msg.get("omega")
-    if len(msg) == 1 and isinstance(omega, list) and len(omega) == n_omega:
-        if all(
+    for key, n in (("omega", n_omega), ("trim", 2)):
+        vals = msg.get(key)
+        if len(msg) == 1 and _finite_list(vals, n):
+            return {key: [float(v) for v in vals]}
+        if key in msg:
+            unit = " (vx, vz in m/s)" if key == "trim" else ""
+            return {"invalid": f"{key} must be a list of {n} finite numbers{unit}"}
+    return {"invalid": 'a command is {"omega": [...]}, {"trim": [vx, vz]} or {"stop": true}'}
+
+
+def _finite_list(vals: Any, n: int) -> bool:
+    return (
+        isinstance(vals, list)
+        and len(vals) == n
+        and all(
             isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-            for v in omega
-        ):
-            return {"omega": [float(v) for v in omega]}
-    if "omega" in msg:
-        return {"invalid": f"omega must be a list of {n_omega} finite numbers"}
-    return {"invalid": 'a command is {"omega": [...]} or {"stop": true}'}
+            for v in vals
+        )
+    )
 
 
 def open_session(listen: list[str], connect: list[str]) -> Any:

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from ground.protocol.node_config import NodeConfig
 from ground.station.port import StationError
 
-__all__ = ["StationInputs", "check_match", "load_inputs", "summary"]
+__all__ = ["StationInputs", "check_match", "link_delays_s", "load_inputs", "load_node", "summary"]
 
 #: Relative tolerance of "the same rate" and "the same delay".
 _RTOL = 1e-6
@@ -53,7 +53,19 @@ class StationInputs:
     name: str
 
 
-def _link_delays_s(cfg: NodeConfig) -> tuple[float, float]:
+def link_delays_s(cfg: NodeConfig) -> tuple[float, float]:
+    """``(τ_u, τ_ψ)``: the scheme's delay of the command and of the measured-signal link, s.
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        Node description.
+
+    Returns
+    -------
+    tuple of float
+        ``3(n_s + 1) T_s`` per direction (DQI, :func:`ground.protocol.core.delay`).
+    """
     from ground.protocol.core import Mode, delay
 
     tau_u = delay(len(cfg.commands), cfg.slot_s, cfg.repeats, Mode.DQI).tau_s
@@ -65,7 +77,9 @@ def _close(a: float, b: float) -> bool:
     return math.isclose(a, b, rel_tol=_RTOL, abs_tol=1e-12)
 
 
-def check_match(cfg: NodeConfig, cf: Any, where: str) -> tuple[NDArray[np.float64], ...]:
+def check_match(
+    cfg: NodeConfig, cf: Any, where: str, check_rate: bool = True
+) -> tuple[NDArray[np.float64], ...]:
     """Check that controller file ``cf`` fits node description ``cfg``.
 
     Parameters
@@ -76,6 +90,9 @@ def check_match(cfg: NodeConfig, cf: Any, where: str) -> tuple[NDArray[np.float6
         Loaded controller file.
     where : str
         The controller file's path, for messages.
+    check_rate : bool
+        Check the file's tick rate (False for a bank's controllers: the switching supervisor
+        realizes them at the node tick itself).
 
     Returns
     -------
@@ -96,12 +113,12 @@ def check_match(cfg: NodeConfig, cf: Any, where: str) -> tuple[NDArray[np.float6
             f"{where} has a {m}x{q} feedback K but the node has {n_u} commands and "
             f"{n_psi} measured signals"
         )
-    if not _close(cf.rate_hz * cfg.sub_s, 1.0):
+    if check_rate and not _close(cf.rate_hz * cfg.sub_s, 1.0):
         raise StationError(
             f"{where} ticks at {cf.rate_hz:g} Hz but the node ticks at r_p/T_s = "
             f"{1.0 / cfg.sub_s:g} Hz (T_s = {cfg.slot_s:g} s, r_p = {cfg.repeats})"
         )
-    tau_u, tau_psi = _link_delays_s(cfg)
+    tau_u, tau_psi = link_delays_s(cfg)
     if cf.actuation == "tau1":
         got_u, got_psi = cf.tau1_s, cf.tau2_s
     else:
@@ -144,17 +161,9 @@ def load_inputs(node_path: str, controller_path: str) -> StationInputs:
     StationError
         On an unreadable or invalid file, or a mismatch (:func:`check_match`).
     """
-    import tomllib
-
     from ground.controller.controller_file import ControllerFileError, load
-    from ground.protocol.node_config import load_node_config
 
-    try:
-        cfg = load_node_config(node_path)
-    except FileNotFoundError:
-        raise StationError(f"node description {node_path} does not exist") from None
-    except (ValueError, KeyError, TypeError, tomllib.TOMLDecodeError, OSError) as exc:
-        raise StationError(f"node description {node_path} is invalid ({exc})") from None
+    cfg = load_node(node_path)
     try:
         cf = load(controller_path)
     except ControllerFileError as exc:
@@ -164,6 +173,35 @@ def load_inputs(node_path: str, controller_path: str) -> StationInputs:
     psi_bar, u_bar = check_match(cfg, cf, controller_path)
     n_omega = int(np.asarray(cf.linear_model["C"]).shape[0])
     return StationInputs(cfg, cf, psi_bar, u_bar, n_omega, Path(controller_path).stem)
+
+
+def load_node(node_path: str) -> NodeConfig:
+    """Load ``--node``: a node description TOML (or a plant name of ``firmware/config``).
+
+    Parameters
+    ----------
+    node_path : str
+        Path or plant name.
+
+    Returns
+    -------
+    NodeConfig
+
+    Raises
+    ------
+    StationError
+        If it does not exist or is invalid (one sentence).
+    """
+    import tomllib
+
+    from ground.protocol.node_config import load_node_config
+
+    try:
+        return load_node_config(node_path)
+    except FileNotFoundError:
+        raise StationError(f"node description {node_path} does not exist") from None
+    except (ValueError, KeyError, TypeError, tomllib.TOMLDecodeError, OSError) as exc:
+        raise StationError(f"node description {node_path} is invalid ({exc})") from None
 
 
 def summary(inputs: StationInputs, node_name: str) -> dict[str, Any]:

@@ -30,12 +30,14 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ground.node.estimation import EstimatorStage
 from ground.node.ground_node import GroundNode
 from ground.protocol.core import RX_FLAG_COMPLETE
-from ground.station.inputs import StationInputs
+from ground.station.inputs import StationInputs, link_delays_s
 from ground.station.port import read_available
 from ground.station.realtime import no_gc
 from ground.station.supervision import LinkSupervisor
+from ground.station.switching import StationSwitching
 
 __all__ = ["Output", "Station", "StationOptions", "StationRun", "quantiles_s"]
 
@@ -203,10 +205,17 @@ class Station:
     outputs : sequence of Output
         Telemetry and event sinks.
     commands : deque, optional
-        Commands from outside (``{"omega": [...]}``, ``{"stop": true}``), appended by another
-        thread (a zenoh subscriber); the loop takes them after a tick.
+        Commands from outside (``{"omega": [...]}``, ``{"stop": true}``, ``{"trim": [vx, vz]}``),
+        appended by another thread (a zenoh subscriber); the loop takes them after a tick.
     clock : callable
         Monotonic clock, s.
+    switching : StationSwitching, optional
+        The switching supervisor over a bank (:mod:`ground.station.switching`); ``controller``
+        is then its supervisor, which the ground node also tells the cycle starts and the link
+        state. None (default): one controller, trim requests are rejected.
+    estimator : EstimatorStage, optional
+        The ground node's state estimator (:func:`ground.node.estimation.estimator_stage`);
+        None (default): released vectors go to the reconstruction as they arrived.
     """
 
     def __init__(
@@ -218,8 +227,12 @@ class Station:
         outputs: Sequence[Output] = (),
         commands: deque[dict[str, Any]] | None = None,
         clock: Callable[[], float] = time.monotonic,
+        switching: StationSwitching | None = None,
+        estimator: EstimatorStage | None = None,
     ) -> None:
         self.inputs = inputs
+        self.switching = switching
+        self.estimator = estimator
         self.cfg = inputs.cfg
         self.opts = options
         self._fd = fd
@@ -235,6 +248,10 @@ class Station:
         )
         self._cycle_ticks = max(round(self.cfg.uplink_cycle_s() / self.cfg.sub_s), 1)
         self._stop_reason = ""
+        # τ_ψ (design) + guard: the part of the measured signals' delay the scheme fixes
+        self._tau_up_s = link_delays_s(self.cfg)[1] + self.cfg.guard_s
+        self._rel_late_s = 0.0
+        self._rel_complete = False
 
     # -- commands and outputs ----------------------------------------------------------------
     def _omega(self, t_s: float) -> Array:
@@ -268,6 +285,23 @@ class Station:
                             }
                         ],
                     )
+            elif "trim" in cmd:
+                if self.switching is None:
+                    self._emit(
+                        run,
+                        [
+                            _ev(
+                                t_s,
+                                "refused",
+                                "trim request refused: the station runs no bank "
+                                "(wnc station run --bank)",
+                            )
+                        ],
+                    )
+                elif self._ctrl.stopped:
+                    self._emit(run, [_ev(t_s, "refused", "trim request refused: stopped")])
+                else:
+                    self._emit(run, self.switching.request(cmd["trim"], t_s))
             elif "invalid" in cmd:
                 self._emit(run, [_ev(t_s, "bad_command", f"command rejected: {cmd['invalid']}")])
             elif "omega" in cmd:
@@ -289,15 +323,17 @@ class Station:
         window = run.lateness_s[lo:n_ticks]
         p99 = float(np.percentile(window, 99.0)) if window.size else None
         link = self.sup.link
+        fresh = self._rel_complete and not log.stale[-1]
         return {
             "node": self.opts.node_name,
             "t_s": round(t_s, 6),
             "y": [float(v) for v in log.psi_r[-1]],
             "u": [float(v) for v in log.u[-1]],
             "omega": [float(v) for v in log.omega[-1]],
-            # one-way delays need the plant's clock; the station alone cannot measure them
-            # (docs/station.md): null, never a number it did not measure
-            "delay_up_s": None,
+            # the scheme's sample-to-use delay while it holds (docs/station.md, "Delays"); the
+            # command link's needs the plant's receiver, which the radio link does not report
+            "delay_up_s": self._tau_up_s if fresh else None,
+            "delay_up_late_s": round(self._rel_late_s, 6) if fresh else None,
             "delay_down_s": None,
             "incomplete_up": link.incomplete,
             "complete": link.complete,
@@ -308,7 +344,8 @@ class Station:
             "rejected": link.rejected,
             "resyncs": link.resyncs,
             "stopped": self._ctrl.stopped,
-            "controller": self.inputs.name,
+            "controller": self.inputs.name if self.switching is None else self.switching.active,
+            "estimator": "none" if self.estimator is None else self.estimator.kind,
         }
 
     # -- the loop ----------------------------------------------------------------------------
@@ -332,7 +369,15 @@ class Station:
         n_cap = (math.ceil(duration_s / sub_s) + 16) if duration_s is not None else 1 << 16
         inputs = self.inputs
         gnode = GroundNode(
-            cfg, self._ctrl, inputs.psi_bar, inputs.u_bar, self._omega, t0_s=0.0, record=True
+            cfg,
+            self._ctrl,
+            inputs.psi_bar,
+            inputs.u_bar,
+            self._omega,
+            t0_s=0.0,
+            record=True,
+            estimator=self.estimator,
+            supervisor=None if self.switching is None else self.switching.sup,
         )
         run = StationRun(gnode, np.zeros(n_cap), np.zeros(n_cap))
         log = gnode.log
@@ -402,6 +447,8 @@ class Station:
                 run.cost_s[n_ticks - 1] = c1 - c0
                 while n_rel < len(log.releases):
                     t_r, _, _, flags = log.releases[n_rel]
+                    self._rel_late_s = now - t_r
+                    self._rel_complete = bool(flags & RX_FLAG_COMPLETE)
                     self._emit(run, sup.on_release(t_r, bool(flags & RX_FLAG_COMPLETE)))
                     n_rel += 1
                 self._emit(run, sup.check(now))
@@ -422,6 +469,8 @@ class Station:
                     next_late_event_s = now + 1.0
                 if self.commands:
                     self._take_commands(run, now)
+                if self.switching is not None:
+                    self._emit(run, self.switching.new_events())
                 if n_ticks // self._cycle_ticks != n_done // self._cycle_ticks:
                     self._emit(run, sup.on_counters(now, gnode.counters()))
                     msg = self._telemetry(run, now, n_ticks)
@@ -429,6 +478,10 @@ class Station:
                     for o in self._outputs:
                         o.telemetry(msg)
                 n_done = n_ticks
+                if self.estimator is not None:
+                    # the UKF's next propagation, a little after each tick's frame (its whole
+                    # step on the release tick would not fit one tick)
+                    self.estimator.idle()
         except KeyboardInterrupt:
             self._stop_reason = "interrupted"
 

@@ -155,5 +155,13 @@ def run_record(
         "command_frames_dropped": run.frames_dropped,
         "events": len(run.events),
         "telemetry_messages": run.telemetry_count,
+        "estimator": _estimator(g.estimator),
     }
     return metrics, arrays, cols
+
+
+def _estimator(stage: Any) -> dict[str, Any]:
+    """``{"kind", counts...}`` of the ground node's estimator (``{"kind": "none"}`` without)."""
+    if stage is None:
+        return {"kind": "none"}
+    return {"kind": stage.kind, **stage.stats.to_json()}
