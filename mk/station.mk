@@ -8,3 +8,13 @@ bench-station: $(SETUP_STAMP)
 	$(VPY) bench/station/bench_station.py
 
 BENCH_TARGETS += bench-station
+
+# The switching supervisor and the state estimators in the live station (issues 18, 20):
+# `--mode switching` (ρ_0 → ρ_2 through the bank, ~25 s) and `--mode climb --estimator E`.
+.PHONY: bench-station-modes
+
+bench-station-modes: $(SETUP_STAMP)
+	$(VPY) bench/station/bench_station_modes.py --mode switching
+	for e in none kf ukf; do $(VPY) bench/station/bench_station_modes.py --mode climb --estimator $$e || exit 1; done
+
+BENCH_TARGETS += bench-station-modes

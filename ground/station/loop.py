@@ -49,6 +49,9 @@ _MAX_WAIT_S = 0.05
 #: Silence that ends the discarding of stale input at the start, and its longest duration [s].
 _DRAIN_QUIET_S = 0.02
 _DRAIN_MAX_S = 0.2
+#: Units of the estimator's propagation run after each tick's frame (a cycle of 14 ticks needs
+#: 15: the sigma points and one per tick; the release finishes the rest).
+_IDLE_UNITS = 1
 #: Ticks kept for the running p99 of the telemetry.
 _P99_WINDOW = 2000
 
@@ -119,6 +122,9 @@ class StationRun:
         The ground node, with its per-tick log (station time, s).
     lateness_s, cost_s : ndarray
         Per tick: lateness and tick-path cost, s.
+    idle_s : ndarray
+        Per tick: time of the estimator's work after the frame (:meth:`EstimatorStage.idle`;
+        zeros without a staging estimator), s.
     events : list of dict
         Every event, in order.
     telemetry_count : int
@@ -140,6 +146,7 @@ class StationRun:
     gnode: GroundNode
     lateness_s: Array
     cost_s: Array
+    idle_s: Array = field(default_factory=lambda: np.zeros(0))
     events: list[dict[str, Any]] = field(default_factory=list)
     telemetry_count: int = 0
     down_frames: list[tuple[float, bytes]] = field(default_factory=list)
@@ -379,7 +386,7 @@ class Station:
             estimator=self.estimator,
             supervisor=None if self.switching is None else self.switching.sup,
         )
-        run = StationRun(gnode, np.zeros(n_cap), np.zeros(n_cap))
+        run = StationRun(gnode, np.zeros(n_cap), np.zeros(n_cap), np.zeros(n_cap))
         log = gnode.log
         sup = self.sup
         self._drain()
@@ -388,6 +395,7 @@ class Station:
         n = len(log.t_tick)
         run.lateness_s = run.lateness_s[:n]
         run.cost_s = run.cost_s[:n]
+        run.idle_s = run.idle_s[:n]
         run.stop = self._stop_reason
         run.link = sup.link.to_json()
         return run
@@ -438,6 +446,7 @@ class Station:
                 if n_ticks > run.lateness_s.size:  # no duration: grow (rarely)
                     run.lateness_s = np.concatenate([run.lateness_s, np.zeros(n_grow)])
                     run.cost_s = np.concatenate([run.cost_s, np.zeros(n_grow)])
+                    run.idle_s = np.concatenate([run.idle_s, np.zeros(n_grow)])
                 for i in range(n_done, n_ticks):
                     late = now - log.t_tick[i]
                     run.lateness_s[i] = late
@@ -481,7 +490,9 @@ class Station:
                 if self.estimator is not None:
                     # the UKF's next propagation, a little after each tick's frame (its whole
                     # step on the release tick would not fit one tick)
-                    self.estimator.idle()
+                    i0 = perf()
+                    if self.estimator.idle(_IDLE_UNITS):
+                        run.idle_s[n_ticks - 1] = perf() - i0
         except KeyboardInterrupt:
             self._stop_reason = "interrupted"
 

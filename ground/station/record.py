@@ -5,7 +5,8 @@ still leaves its events.
 
 Arrays of ``trace.npz`` (station time, s, since the start): ``t_ground``, ``psi_r``, ``u_cmd``,
 ``omega`` (the names of ``wnc sim``'s ground-side arrays), ``stale``, ``lateness_s``,
-``tick_cost_s``, ``releases`` (rows: tick instant, cycle, scheduled release instant, flags) and
+``tick_cost_s``, ``estimator_idle_s`` (the estimator's work after a tick's frame), ``releases``
+(rows: tick instant, cycle, scheduled release instant, flags) and
 the command frames as written (``down_frame_t``, ``down_frame_len``, ``down_frame_bytes``
 concatenated), from which a plant-side record gives the command delays.
 """
@@ -114,6 +115,7 @@ def run_record(
         "stale": np.asarray(log.stale, dtype=bool),
         "lateness_s": run.lateness_s[:n],
         "tick_cost_s": run.cost_s[:n],
+        "estimator_idle_s": run.idle_s[:n],
         "releases": _rows(rel, 4),
         "down_frame_t": np.asarray([f[0] for f in frames], dtype=float),
         "down_frame_len": np.asarray([len(f[1]) for f in frames], dtype=np.int64),
@@ -156,6 +158,7 @@ def run_record(
         "events": len(run.events),
         "telemetry_messages": run.telemetry_count,
         "estimator": _estimator(g.estimator),
+        "estimator_idle": quantiles_s(run.idle_s[:n][run.idle_s[:n] > 0.0]),
     }
     return metrics, arrays, cols
 
