@@ -62,7 +62,7 @@ def check_command(data: bytes, n_omega: int) -> dict[str, Any]:
     if msg.get("stop") is True and len(msg) == 1:
         return {"stop": True}
     for key, n in (("omega", n_omega), ("trim", 2)):
-        vals = msg.get(key)
+        vals: Any = msg.get(key)
         if len(msg) == 1 and _finite_list(vals, n):
             return {key: [float(v) for v in vals]}
         if key in msg:
