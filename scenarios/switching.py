@@ -93,8 +93,10 @@ def _run(
     opts: ScenarioOptions,
     main: bool,
     delayless: bool = False,
+    gains: Array | None = None,
 ) -> dict[str, Any]:
-    """One supervised co-simulation; its trajectories, events and costs."""
+    """One supervised co-simulation; its trajectories, events and costs (``gains``: the Dryden
+    multipliers ``g̃`` of the disturbance on the plant from the release on, §6.5.3.3)."""
     from emulator.cosim.loop import run_loop
     from ground.controller.switching.bank import switching_settings
     from ground.controller.switching.costs import StepPair, costs
@@ -133,6 +135,12 @@ def _run(
     T = float(sd["duration"]) if opts.duration_s is None else float(opts.duration_s)
     loop = _SupervisedLoop(sup, c1.op.psi, c1.op.u)
     zero = np.zeros(2)
+    if gains is not None and np.any(gains != 0.0):
+        from plants.disturbances import quadrotor_dryden
+        from scenarios.common import half_step_samples
+
+        sig = quadrotor_dryden(plant.params, opts.seed, T + dt, dt, gains=gains)
+        kw["xi_half_steps"] = c1.op.xi + half_step_samples(sig, T, dt)
     run = run_loop(loop, cfg, plant, x0, lambda t: zero, T, dt, supervisor=sup, **kw)
     res = run.result
     y = np.asarray(run.y, dtype=float)
@@ -159,7 +167,14 @@ def _run(
 
 
 def quadrotor_switching(
-    out_dir: Path, opts: ScenarioOptions, /, *, delayless: bool = False
+    out_dir: Path,
+    opts: ScenarioOptions,
+    /,
+    *,
+    delayless: bool = False,
+    dryden_g1: float | None = None,
+    dryden_g2: float | None = None,
+    skip_eps05: bool = False,
 ) -> ScenarioResult:
     """Stepwise safe switching vs the single step (§6.5.3.2, Figs 6.6–6.13) end to end.
 
@@ -172,6 +187,14 @@ def quadrotor_switching(
     delayless : bool
         Also run the switching plan with the delayless precompensators ``G(s, 1, 1)`` (same K)
         on the delayed network: the "ten times" comparison of §6.5.3.2.
+    dryden_g1, dryden_g2 : float, optional
+        Multipliers ``g̃_1``, ``g̃_2`` of the Dryden turbulence ``ξ_i = g̃_i ξ̃_i`` on the plant in
+        every run, from the release on (§6.5.3.3, Fig. 6.15; ``ξ̃`` the realization of the seed,
+        :func:`plants.disturbances.quadrotor_dryden`); default 0: undisturbed. The linear
+        references stay undisturbed (eq. 6.17).
+    skip_eps05 : bool
+        Leave out the ``ε_s = 0.05`` variant run (its metrics are then ``None``): a map over
+        the multipliers needs the switching and the single-step run only.
 
     Returns
     -------
@@ -200,15 +223,20 @@ def quadrotor_switching(
     switching_plan = Plan(names[:2], [r0, r1, r2])
     single_plan = Plan(names[:1], [r0, r2])
     quiet = replace(opts, progress=None)
-    sw = _run(bank, switching_plan, t_wait, opts, main=True)
-    single = _run(bank, single_plan, t_wait, quiet, main=False)
-    sw05 = _run(bank, switching_plan, t_wait_05, quiet, main=False)
+    g = np.array([dryden_g1 or 0.0, dryden_g2 or 0.0])
+    sw = _run(bank, switching_plan, t_wait, opts, main=True, gains=g)
+    single = _run(bank, single_plan, t_wait, quiet, main=False, gains=g)
+    sw05 = None if skip_eps05 else _run(bank, switching_plan, t_wait_05, quiet, False, gains=g)
     planned = plan(bank, sd["rho_0"], sd["rho_2"])
     nodelay = (
-        _run(bank, switching_plan, t_wait, quiet, main=False, delayless=True) if delayless else None
+        _run(bank, switching_plan, t_wait, quiet, False, delayless=True, gains=g)
+        if delayless
+        else None
     )
 
-    def incr(a: dict[str, Any]) -> list[float]:
+    def incr(a: dict[str, Any] | None) -> list[float] | None:
+        if a is None:
+            return None
         pairs = zip(a["settling_s"], single["settling_s"], strict=True)
         return [100.0 * (x / y - 1.0) for x, y in pairs]
 
@@ -224,7 +252,8 @@ def quadrotor_switching(
         "J_tilde_switching_pct": j_sw,
         "J_tilde_single_step_pct": j_single,
         "J_tilde_ratio": j_single / j_sw,
-        "J_tilde_switching_eps05_pct": sw05["costs"].j_tilde_pct,
+        "J_tilde_switching_eps05_pct": None if sw05 is None else sw05["costs"].j_tilde_pct,
+        "dryden_gains": g.tolist(),
         "costs_switching_pct": vars(sw["costs"]),
         "costs_single_step_pct": vars(single["costs"]),
         "rho_star_1_m_s": sw["rho_star"][0] if sw["rho_star"] else None,
@@ -253,7 +282,11 @@ def quadrotor_switching(
         ("rho*_2 (vx, vz) [m/s]", metrics["rho_star_2_m_s"], [5.2044, 4.7981]),
         ("settling-time increase vx, vz [%]", metrics["settling_increase_pct"], [40.53, 96.55]),
         ("same, eps_s = 0.05 [%]", metrics["settling_increase_eps05_pct"], [22.02, 76.22]),
-        ("J~ switching, eps_s = 0.05 [%]", sw05["costs"].j_tilde_pct, "not significantly changed"),
+        (
+            "J~ switching, eps_s = 0.05 [%]",
+            metrics["J_tilde_switching_eps05_pct"],
+            "not significantly changed",
+        ),
         ("switches at cycle starts", sw["switches_at_cycle_starts"], "(safe switching)"),
     ]
     if nodelay is not None:

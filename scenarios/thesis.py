@@ -214,6 +214,10 @@ register_scenario(
 )
 
 
+def _within(flag: str, lo: float, hi: float, unit: str = "") -> Callable[[float], str | None]:
+    return lambda v: None if lo <= v <= hi else f"{flag} must be in [{lo:g}, {hi:g}]{unit}"
+
+
 def _quadrotor_switching(out_dir: Path, opts: ScenarioOptions, /, **kw: Any) -> ScenarioResult:
     from scenarios.switching import quadrotor_switching
 
@@ -233,6 +237,65 @@ register_scenario(
                 bool,
                 "Also run the plan with the delayless precompensators G(s,1,1) (the 'ten times').",
             ),
+            ExtraOption(
+                "dryden_g1",
+                float,
+                "Multiplier g~_1 of the horizontal Dryden gust in "
+                "every run (0 to 100, default 0; §6.5.3.3).",
+                _within("--dryden-g1", 0, 100),
+            ),
+            ExtraOption(
+                "dryden_g2",
+                float,
+                "Multiplier g~_2 of the vertical Dryden gust in "
+                "every run (0 to 100, default 0; §6.5.3.3).",
+                _within("--dryden-g2", 0, 100),
+            ),
+            ExtraOption("skip_eps05", bool, "Leave out the eps_s = 0.05 variant run (maps)."),
         ),
+    )
+)
+
+
+def _switching_step(out_dir: Path, opts: ScenarioOptions, /, **kw: Any) -> ScenarioResult:
+    from scenarios.switching_maps import switching_step
+
+    return switching_step(out_dir, opts, **kw)
+
+
+register_scenario(
+    Scenario(
+        "switching-step",
+        "quadrotor",
+        "One step chi_1 -> chi_1 + omega~ under C(chi_1) with Dryden turbulence g~_i xi~_i: "
+        "a point of Figs 6.2 and 6.4 (thesis §6.4.2; sweep it with wnc sweep).",
+        _switching_step,
+        extras=(
+            ExtraOption(
+                "omega_1",
+                float,
+                "Step omega~_1 of v_x, in m/s (default 1).",
+                _within("--omega-1", -20, 20, " m/s"),
+            ),
+            ExtraOption(
+                "omega_2",
+                float,
+                "Step omega~_2 of v_z, in m/s (default 0.5).",
+                _within("--omega-2", -20, 20, " m/s"),
+            ),
+            ExtraOption(
+                "dryden_g1",
+                float,
+                "Multiplier g~_1 of the horizontal Dryden gust (0 to 100, default 0).",
+                _within("--dryden-g1", 0, 100),
+            ),
+            ExtraOption(
+                "dryden_g2",
+                float,
+                "Multiplier g~_2 of the vertical Dryden gust (0 to 100, default 0).",
+                _within("--dryden-g2", 0, 100),
+            ),
+        ),
+        radio_options=False,
     )
 )

@@ -311,3 +311,36 @@ def map_cmd(
         return
     worst = float(np.nanmax(jt))
     typer.echo(f"max J~ = {worst:.3f} %, (6.19) fails at {int((~ok).sum())} of {n * n} points")
+
+
+@app.command("map-plot")
+def map_plot_cmd(
+    directory: Annotated[
+        Path, typer.Argument(metavar="DIR", help="Folder of a `wnc sweep switching-step` run.")
+    ],
+    x: Annotated[str, typer.Option("--x", help="Swept parameter of the horizontal axis.")] = (
+        "dryden_g1"
+    ),
+    y: Annotated[str, typer.Option("--y", help="Swept parameter of the vertical axis.")] = (
+        "dryden_g2"
+    ),
+    title: Annotated[str, typer.Option("--title", help="Figure title.")] = "Fig. 6.4 J~ at chi_1",
+    png: Annotated[
+        Path | None, typer.Option("--png", help="PNG to write (default DIR/map.png).")
+    ] = None,
+) -> None:
+    """Figs 6.2 / 6.4 in the thesis's style from a stored sweep: J~ contours, grey where (6.19)
+    fails, the e~ contour in red."""
+    from scenarios.sweep.store import open_dataset
+    from scenarios.switching_maps import map_png
+
+    if not directory.is_dir():
+        _fail(f"DIR expects the folder of a sweep, got {str(directory)!r}")
+    target = png if png is not None else directory / "map.png"
+    try:
+        path = map_png(open_dataset(directory), x, y, target, title)
+    except ValueError as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        _fail(str(exc), 1)
+    typer.echo(str(path))

@@ -20,7 +20,7 @@ loop at *its* equilibrium under ``φ`` (``ρ_s*``, found by Newton's method), as
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -226,6 +226,7 @@ def simulate_transitions(
     plant: Any | None = None,
     u_range: Sequence[float] | None = None,
     nonlinear: bool = True,
+    xi: Callable[[float], ArrayLike] | None = None,
 ) -> Transitions:
     """Both closed loops for the step commands (6.23) ``ρ_s → ρ_f^{(b)}`` under ``C(χ̄_j)``.
 
@@ -250,6 +251,11 @@ def simulate_transitions(
     nonlinear : bool
         Simulate the nonlinear loop too; ``False``: the linear loop only (``y``, ``x``, ``u``
         are then the linear loop's, in absolute values).
+    xi : callable, optional
+        Disturbance ``ξ(t)`` of the nonlinear loop (``t`` since the step instant; shape ``(2,)``
+        or ``(batch, 2)``, m/s), e.g. the scaled Dryden turbulence ``g̃_i ξ̃_i(t − t_0)`` of
+        §6.4.2. The linear loop stays undisturbed: the costs compare with ``δy|_{ξ=0}``
+        (eq. 6.17). ``None``: ``ξ = 0``.
 
     Returns
     -------
@@ -310,6 +316,7 @@ def simulate_transitions(
         u_history=np.clip(u0, lo, hi),
         tau1_s=tau1,
         tau2_s=tau2,
+        xi_fn=xi,
     )
     res_l = _linear(ctrl, dx0, du0, v, n, dt_s, tau1, tau2, K)
     return _pack(
