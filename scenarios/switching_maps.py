@@ -238,18 +238,24 @@ def map_png(ds: Any, x: str, y: str, path: Path, title: str, z: str = "J_tilde_p
     fail = np.any(ok == 0.0, axis=2)
     level = float(np.nanmax(ds[need[2]].values))
     xv, yv = ds[x].values, ds[y].values
-    fig, ax = plt.subplots(figsize=(5.4, 4.4), dpi=110)
-    ax.set_facecolor("0.6")  # grey where (6.19) fails: those points are masked
-    shown = np.ma.masked_where(fail | ~np.isfinite(zm), zm)
-    cf = ax.contourf(xv, yv, shown, levels=14, cmap="viridis")
+    fig, ax = plt.subplots(figsize=(5.6, 4.8), dpi=110)
+    finite = np.isfinite(zm)
+    top = float(np.nanmax(zm)) if finite.any() else 1.0
+    filled = np.where(finite, zm, top)  # a diverged point drawn at the top level, and grey
+    cf = ax.contourf(xv, yv, filled, levels=14, cmap="viridis")
     fig.colorbar(cf, ax=ax, label=f"{z.removesuffix('_pct')} [%]")
-    finite = np.where(np.isfinite(zm), zm, np.nanmax(zm) if np.any(np.isfinite(zm)) else 0.0)
-    if np.nanmin(finite) < level < np.nanmax(finite):
-        ax.contour(xv, yv, finite, levels=[level], colors="r", linewidths=1.6)
+    lines = ax.contour(xv, yv, filled, levels=cf.levels[1::2], colors="k", linewidths=0.4)
+    ax.clabel(lines, fontsize=6, fmt="%.3g")
+    bad = (fail | ~finite).astype(float)
+    if bad.any():  # grey where (6.19) fails, as the thesis draws it
+        ax.contourf(xv, yv, bad, levels=[0.5, 1.5], colors=["0.55"], alpha=0.75)
+    if np.nanmin(filled) < level < np.nanmax(filled):
+        ax.contour(xv, yv, filled, levels=[level], colors="r", linewidths=1.6)
     ax.set_xlabel(x)
     ax.set_ylabel(y)
-    n = f"{len(xv)}x{len(yv)}"
-    ax.set_title(f"{title} ({n}), red: e~ = {level:g} %, grey: (6.19) fails", fontsize=9)
+    ax.set_title(
+        f"{title} ({len(xv)}x{len(yv)})\nred: e~ = {level:g} %, grey: (6.19) fails", fontsize=9
+    )
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
