@@ -139,7 +139,7 @@ def _run(
         from plants.disturbances import quadrotor_dryden
         from scenarios.common import half_step_samples
 
-        sig = quadrotor_dryden(plant.params, opts.seed, T + dt, dt, gains=gains)
+        sig = quadrotor_dryden(plant.params, opts.seed, T + dt, dt, gains=gains.tolist())
         kw["xi_half_steps"] = c1.op.xi + half_step_samples(sig, T, dt)
     run = run_loop(loop, cfg, plant, x0, lambda t: zero, T, dt, supervisor=sup, **kw)
     res = run.result

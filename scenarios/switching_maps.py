@@ -45,7 +45,7 @@ def _dryden(seed: int, gains: Array, duration_s: float, dt_s: float) -> Any:
     from plants.registry import get_plant
 
     params = get_plant("quadrotor").params
-    return quadrotor_dryden(params, seed, duration_s + dt_s, dt_s, gains=gains)
+    return quadrotor_dryden(params, seed, duration_s + dt_s, dt_s, gains=[float(v) for v in gains])
 
 
 def switching_step(
@@ -116,27 +116,19 @@ def switching_step(
         tr = simulate_transitions(c, c.y_bar, c.y_bar + w, T, dt_s=dt, xi=sig)
     eps = {k: float(sd[f"map_{k}"]) for k in ("eps_tilde", "eps_1", "eps_o")}
     cost: dict[str, float | None] = dict.fromkeys(COST_KEYS)
+    hold: bool | None = None
+    good: bool | None = None
     diverged = False
     if np.any(w != 0.0):
         try:
             ci = costs(tr.pair(0), float(s["mu"]))
         except ValueError:  # non-finite response: the loop diverged
-            diverged = True
+            diverged, hold, good = True, False, False
         else:
-            cost = dict(
-                zip(
-                    COST_KEYS,
-                    (ci.j_inf_pct, ci.j_2_pct, ci.j_tilde_pct, ci.j_1_pct, ci.j_o_pct),
-                    strict=True,
-                )
-            )
-    hold = None
-    good = None
-    if cost["J_tilde_pct"] is not None:
-        hold = cost["J_1_pct"] <= 100 * eps["eps_1"] and cost["J_o_pct"] <= 100 * eps["eps_o"]
-        good = hold and cost["J_tilde_pct"] <= 100 * eps["eps_tilde"]
-    elif diverged:
-        hold = good = False
+            values = (ci.j_inf_pct, ci.j_2_pct, ci.j_tilde_pct, ci.j_1_pct, ci.j_o_pct)
+            cost = dict(zip(COST_KEYS, values, strict=True))
+            hold = ci.j_1_pct <= 100 * eps["eps_1"] and ci.j_o_pct <= 100 * eps["eps_o"]
+            good = hold and ci.j_tilde_pct <= 100 * eps["eps_tilde"]
     xi_v = np.zeros((1, 2)) if sig is None else sig.values[0]
     metrics: dict[str, Any] = {
         "scenario": "switching-step",
@@ -244,7 +236,9 @@ def map_png(ds: Any, x: str, y: str, path: Path, title: str, z: str = "J_tilde_p
     filled = np.where(finite, zm, top)  # a diverged point drawn at the top level, and grey
     cf = ax.contourf(xv, yv, filled, levels=14, cmap="viridis")
     fig.colorbar(cf, ax=ax, label=f"{z.removesuffix('_pct')} [%]")
-    lines = ax.contour(xv, yv, filled, levels=cf.levels[1::2], colors="k", linewidths=0.4)
+    lines = ax.contour(
+        xv, yv, filled, levels=np.asarray(cf.levels)[1::2], colors="k", linewidths=0.4
+    )
     ax.clabel(lines, fontsize=6, fmt="%.3g")
     bad = (fail | ~finite).astype(float)
     if bad.any():  # grey where (6.19) fails, as the thesis draws it
