@@ -8,29 +8,23 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
-
-def _refuse(name: str) -> None:
-    raise ValueError(f"non-standard JSON constant {name} (NaN/Infinity are not JSON)")
-
-
-def _strict_json(text: str) -> Any:
-    return json.loads(text, parse_constant=_refuse)
+from jsonstrict import loads_strict
 
 
 @pytest.fixture
 def strict_json() -> Callable[[str], Any]:
-    """``json.loads`` that refuses ``NaN``, ``Infinity`` and ``-Infinity`` (issue 15)."""
-    return _strict_json
+    """:func:`jsonstrict.loads_strict`: refuses ``NaN``, ``Infinity`` and ``-Infinity``."""
+    return loads_strict
 
 
 @pytest.fixture
 def write_controller(tmp_path: Path) -> Callable[..., str]:
     """Writer of a minimal valid controller file (schema of ground.controller.controller_file).
 
-    ``write_controller(K, A=..., tau1_s=..., tau2_s=..., name=...)``: single-input loop
+    ``write_controller(K, A=..., tau1_s=..., tau2_s=..., name=..., plant=...)``: single-input loop
     ``x' = A x + B K x(t − τ1 − τ2) + Q ξ`` with ``B = Q = [0, 1]ᵀ``, ``C = [1, 0]``, ``L = I``
-    and a trivial realization of G; returns the path as a string.
+    and a trivial realization of G; returns the path as a string. ``plant`` only has to be a
+    registered name (``wnc analyze`` refuses an unknown plant); the loop is not that plant's.
     """
 
     def write(

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -23,7 +22,7 @@ def test_quadrotor_json() -> None:
         app, ["analyze", "quadrotor", "--trim", "1,0", "--K", K_CH6, "--tau", "0.3", "--json"]
     )
     assert res.exit_code == 0, res.output
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     for key in ("delay_margin_s", "J_d", "rightmost_roots"):
         assert key in data
     # Thesis §6.4.2: J_d = 0.192425 (tolerance 1e-4).
@@ -50,7 +49,7 @@ def test_quadrotor_unparsable_trim_is_an_error() -> None:
 def test_pmsm_json() -> None:
     res = runner.invoke(app, ["analyze", "pmsm", "--psi-r", "0.031", "--json"])
     assert res.exit_code == 0, res.output
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     assert data["delay_independent_inner"]["stable_independent_of_delay"] is True
     assert data["regional_margin_s"] > 0.15
 
@@ -63,7 +62,7 @@ def test_margin_and_hinf_of_controller_file(write_controller) -> None:
     path = write_controller(K)  # double integrator with a PD gain, τ1 + τ2 = 0.3 s
     res = runner.invoke(app, ["analyze", "margin", "--controller", path, "--json"])
     assert res.exit_code == 0, res.output
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     A = np.array([[0.0, 1.0], [0.0, -0.1]])
     BK = np.array([[0.0], [1.0]]) @ np.array(K)
     assert data["delay_margin_s"] == pytest.approx(delay_margin(A, BK), abs=1e-9)
@@ -71,7 +70,7 @@ def test_margin_and_hinf_of_controller_file(write_controller) -> None:
 
     res = runner.invoke(app, ["analyze", "hinf", "--controller", path, "--json"])
     assert res.exit_code == 0, res.output
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
 
     def H(w: np.ndarray) -> np.ndarray:  # independent direct evaluation, SISO
         s = 1j * w
@@ -99,7 +98,7 @@ def test_quadrotor_pole_placement_path() -> None:
         ],
     )  # fmt: skip
     assert res.exit_code == 0, res.output
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     k1 = data["pole_placement"]["k1"]
     np.testing.assert_allclose(k1, [-1.9777, -0.3511, -0.4755, -0.7356, -0.2202, 0.2351], atol=5e-4)
     assert data["K"][0] == k1
@@ -114,7 +113,7 @@ def test_generic_plant_command_strict_json() -> None:
     res = runner.invoke(app, ["analyze", "robot", "--K", zero, "--json"])
     assert res.exit_code == 0, res.output
     assert "NaN" not in res.stdout
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     assert data["delay_margin_s"] == 0.0 and data["J_d"] is None
     res = runner.invoke(app, ["analyze", "robot", "--K", "1,2", "--json"])
     assert res.exit_code != 0 and "3×6" in res.output
@@ -127,7 +126,7 @@ def test_pmsm_region_and_margin_tables() -> None:
          "--lambda2", "5:200:3", "--json"],
     )  # fmt: skip
     assert res.exit_code == 0, res.output
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     # λ2 = 200 > 2 R_l/L ≈ 126: |R_l/L − λ2| > R_l/L, condition (b) fails there.
     assert data["stable"] == [[True, True, False]]
     res = runner.invoke(
@@ -139,7 +138,7 @@ def test_pmsm_region_and_margin_tables() -> None:
         app, ["analyze", "pmsm-margins", "--psi-r", "0.031", "--fp", "2:2:1", "--fi", "6:6:1",
               "--json"],
     )  # fmt: skip
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     from ground.controller.design.pmsm import PMSMDesign
 
     ref = PMSMDesign(psi_r=0.031).outer_margins(20.0, 20.0, 2.0, 6.0)["regional_margin_s"]

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 
 from ground.controller.controller_file import ControllerFileError, from_design, load, save
 from ground.controller.decoupling import DelayedPlant, design_decoupling, lag_shape
@@ -22,7 +23,7 @@ def small_file(tmp_path):
 def test_round_trip(small_file) -> None:
     cf = load(small_file)
     assert cf.plant == "toy" and cf.K.shape == (1, 2)
-    data = json.loads(small_file.read_text())
+    data = loads_strict(small_file.read_text())
     assert data["format"] == "wnc-controller" and data["version"] == 1
     assert {tuple(o["exponents"]) for o in data["realization"]["outputs"]} == {(0, 0), (1, 1)}
     assert cf.achieved["coefficient_rel_error"] < 1e-8
@@ -39,7 +40,7 @@ def test_round_trip(small_file) -> None:
     ],
 )
 def test_validation_errors(small_file, tmp_path, mutate, match) -> None:
-    data = json.loads(small_file.read_text())
+    data = loads_strict(small_file.read_text())
     mutate(data)
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))

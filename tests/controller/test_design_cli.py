@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -13,31 +12,24 @@ from ground.controller.controller_file import load
 runner = CliRunner()
 
 
-def _strict(text: str):
-    def refuse(name: str):
-        raise ValueError(f"non-standard JSON constant {name}")
-
-    return json.loads(text, parse_constant=refuse)
-
-
 def _design_analyze_agree(summary: dict, out) -> None:
     """design → analyze margin → analyze hinf on the same file: one stability verdict."""
     assert summary["stable_at_design_delay"] is True
     r = runner.invoke(app, ["analyze", "margin", "--controller", str(out), "--json"])
     assert r.exit_code == 0, r.output
-    m = _strict(r.stdout)
+    m = loads_strict(r.stdout)
     assert m["stable_at_design_delay"] is summary["stable_at_design_delay"]
     assert m["stability"]["unstable_roots"] == summary["stability"]["unstable_roots"] == 0
     r = runner.invoke(app, ["analyze", "hinf", "--controller", str(out), "--json"])
     assert r.exit_code == 0, r.output
-    assert _strict(r.stdout)["hinf_norm"] > 0.0
+    assert loads_strict(r.stdout)["hinf_norm"] > 0.0
 
 
 def test_design_crane_json_and_file(tmp_path) -> None:
     out = tmp_path / "crane.json"
     r = runner.invoke(app, ["design", "crane", "--out", str(out), "--json"])
     assert r.exit_code == 0, r.output
-    summary = _strict(r.stdout)
+    summary = loads_strict(r.stdout)
     assert summary["plant"] == "crane" and summary["decoupling_offdiag_rel"] < 1e-8
     cf = load(out)
     assert cf.tau1_s == 0.18 and cf.tau2_s == 0.12 and cf.actuation == "tau2"
@@ -67,7 +59,7 @@ def test_design_quadrotor_printed_gains(tmp_path) -> None:
     out = tmp_path / "quad.json"
     r = runner.invoke(app, ["design", "quadrotor", "--out", str(out), "--json"])
     assert r.exit_code == 0, r.output
-    s = _strict(r.stdout)
+    s = loads_strict(r.stdout)
     assert abs(s["J"] - 0.192425) < 1e-4  # §6.4.2 J_d (READING.md: reproduces)
     assert s["decoupling_offdiag_rel"] < 1e-8
     cf = load(out)
@@ -79,7 +71,7 @@ def test_default_output_path_and_no_search_for_crane(tmp_path, monkeypatch) -> N
     monkeypatch.chdir(tmp_path)
     r = runner.invoke(app, ["design", "robot", "--json"])
     assert r.exit_code == 0, r.output
-    summary = _strict(r.stdout)
+    summary = loads_strict(r.stdout)
     assert summary["out"] == "build/controllers/robot.json"
     assert load(tmp_path / "build" / "controllers" / "robot.json").plant == "robot"
     _design_analyze_agree(summary, tmp_path / "build" / "controllers" / "robot.json")
@@ -105,7 +97,7 @@ def test_check_against_both_simulators_agree(tmp_path) -> None:
         ],
     )
     assert r.exit_code == 0, r.output
-    s = _strict(r.stdout)
+    s = loads_strict(r.stdout)
     assert s["runtime_diag_max_abs_err"] < 1e-3 and s["runtime_offdiag_max_abs"] < 1e-3
     assert max(s["plant_check_diag_max_err"]) == pytest.approx(
         s["runtime_diag_max_abs_err"], rel=1e-6

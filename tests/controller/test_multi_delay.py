@@ -3,10 +3,9 @@ of the single-delay reductions (issue 14)."""
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -66,7 +65,7 @@ def test_cli_margin_matrices_warnings_and_ray(tmp_path) -> None:
         app, ["analyze", "margin", "--A0", "0,1;-1,-1", "--A1", "0,0;0,-1", "--json"]
     )
     assert res.exit_code == 0, res.output
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     assert data["delay_margin_s"] == pytest.approx(np.pi, rel=1e-7)
     assert [w["code"] for w in data["warnings"]] == ["degenerate_crossing"]
     res = runner.invoke(
@@ -74,7 +73,7 @@ def test_cli_margin_matrices_warnings_and_ray(tmp_path) -> None:
         ["analyze", "margin", "--A0", "0", "--A1", "-1", "--A2", "-0.7", "--ray", "1", "--json"],
     )
     assert res.exit_code == 0, res.output
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     assert data["ray_margin_tau1_s"] == pytest.approx(scalar_margin(0.0, -1.7), abs=1e-10)
     assert data["warnings"] == []
     # Table mode prints warnings on stderr.
@@ -89,7 +88,7 @@ def test_cli_region_and_errors(tmp_path) -> None:
     assert res.exit_code == 0, res.output
     assert png.stat().st_size > 1000 and "boundary curve" in res.stdout
     res = runner.invoke(app, [*args, "--tau1", "0:3:5", "--tau2", "0:3:5", "--json"])
-    data = json.loads(res.stdout)
+    data = loads_strict(res.stdout)
     assert len(data["stable"]) == 5 and data["boundary_curves"] and data["warnings"] == []
     bad = [
         (["analyze", "margin", "--A0", "0", "--A1", "-1", "--A2", "1"], "--ray"),

@@ -8,10 +8,9 @@ simulator, :func:`scenarios.pmsm.run_ideal`).
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from scenarios import ScenarioOptions
@@ -142,7 +141,7 @@ def test_run_writes_its_folder(run):
         "delays",
     ):
         assert (out / f"{name}.png").stat().st_size > 1000
-    metrics = json.loads((out / "metrics.json").read_text())
+    metrics = loads_strict((out / "metrics.json").read_text())
     assert metrics["scenario"] == "pmsm-speed"
     trace = np.load(out / "trace.npz")
     assert trace["no_load_x"].shape == (round(T_RUN_S / metrics["dt_s"]) + 1, 3)

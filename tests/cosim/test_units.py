@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 
 from emulator.cosim.bounds import dqi_bound, max_abs_derivative
 from emulator.cosim.delays import cycle_sample_times, link_report
@@ -119,7 +118,7 @@ def test_cli_sim_json(tmp_path):
         app, ["sim", "quadrotor-climb", "--duration", "1", "--json", "--out", str(tmp_path / "q")]
     )
     assert r.exit_code == 0, r.output
-    m = json.loads(r.stdout)
+    m = loads_strict(r.stdout)
     assert m["scenario"] == "quadrotor-climb" and m["duration_s"] == 1.0
     assert (tmp_path / "q" / "metrics.json").is_file()
     assert (tmp_path / "q" / "fig5_4_vx.png").is_file()

@@ -3,10 +3,9 @@ command line (issue 20 acceptance: with noise off and a perfect link, kf and ukf
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 import scenarios.quadrotor as quad
@@ -109,7 +108,7 @@ def test_cli_gilbert_elliott_link_and_noise_give_strict_json(tmp_path) -> None:
         ],
     )
     assert res.exit_code == 0, res.output
-    m = json.loads(res.stdout, parse_constant=lambda c: pytest.fail(f"non-strict JSON {c}"))
+    m = loads_strict(res.stdout)
     assert m["estimator"] == "kf" and m["link"] == "ge:0.2:5" and m["sensor_noise_pct"] == 1.0
     assert m["vx_rms_err"] > 0 and m["vz_rms_err"] > 0
     assert 0 < m["incomplete_cycle_share"]["uplink"] < 1

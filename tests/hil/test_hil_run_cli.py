@@ -4,12 +4,12 @@ against the byte-level board emulator (``--port emulated``, hil/pty_board.py).
 
 from __future__ import annotations
 
-import json
 import os
 import tty
 from types import SimpleNamespace
 
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -78,7 +78,7 @@ def test_link_check_against_the_emulated_board(tmp_path) -> None:
         app,
         ["hil", "run", "--port", "emulated", "--duration", "2", "--json", "--write-dbc", str(dbc)],
     )
-    out = json.loads(res.stdout.strip().splitlines()[-1])  # one JSON object on stdout
+    out = loads_strict(res.stdout.strip().splitlines()[-1])  # one JSON object on stdout
     assert res.exit_code == (0 if out["ok"] else 1), res.output
     rows = {r["check"]: r for r in out["rows"]}
     assert rows["uplink vectors whole (one sampling instant)"]["ok"] is True, rows
@@ -100,7 +100,7 @@ def test_closed_loop_with_the_emulated_board(tmp_path) -> None:
              "--duration", "1.5", "--json", "--out", str(tmp_path)],
         )  # fmt: skip
         assert res.exit_code == 0, res.output
-        out = json.loads(res.stdout.strip().splitlines()[-1])
+        out = loads_strict(res.stdout.strip().splitlines()[-1])
         return out, SimpleNamespace(stats=out["node_stats"])
 
     # Real time assumed: repeat a run in which the host stalled a whole downlink cycle or the

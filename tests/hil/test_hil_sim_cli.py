@@ -3,10 +3,11 @@ as `wnc sim` (plots, trace, metrics) and a clean JSON object on stdout."""
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from pathlib import Path
+
+from jsonstrict import loads_strict
 
 WNC = str(Path(sys.executable).with_name("wnc"))
 
@@ -19,7 +20,7 @@ def test_hil_sim_writes_the_scenario_outputs_and_json(tmp_path: Path) -> None:
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    metrics = json.loads(proc.stdout)  # nothing but the JSON object on stdout
+    metrics = loads_strict(proc.stdout)  # nothing but the JSON object on stdout
     assert metrics["scenario"] == "quadrotor-climb"
     assert metrics["duration_s"] == 1.0
     for name in ("trace.npz", "trace.csv", "metrics.json", "fig5_4_vx.png"):

@@ -6,10 +6,9 @@ scenarios on a shorter horizon, and check properties that would fail on a wrong 
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from scipy import signal
 from typer.testing import CliRunner
 
@@ -109,7 +108,7 @@ def test_cli_accuracy_json() -> None:
         app, ["plant", "accuracy", "crane", "--levels=0.15", "--tau-max", "2", "--json"]
     )
     assert out.exit_code == 0, out.output
-    doc = json.loads(out.stdout)
+    doc = loads_strict(out.stdout)
     assert doc["n_scenarios"] == 1 and doc["relative"] is True
     assert doc["worst_signal"] in {"y1", "y2", "y3", "psi1", "psi2", "psi3", "psi4", "psi5"}
     bad = runner.invoke(app, ["plant", "accuracy", "pmsm"])

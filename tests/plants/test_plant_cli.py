@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -20,7 +19,7 @@ SIZES = {"pmsm": (3, 2, 1, 1, 3), "robot": (6, 3, 2, 2, 6), "quadrotor": (6, 2, 
 def _json(args: list[str]) -> dict:
     result = runner.invoke(app, ["plant", *args])
     assert result.exit_code == 0, result.output
-    return json.loads(result.stdout)  # the whole stdout is one JSON object
+    return loads_strict(result.stdout)  # the whole stdout is one JSON object
 
 
 def test_list_reports_sizes_and_chapters() -> None:

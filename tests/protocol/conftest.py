@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import pytest
+from jsonstrict import loads_strict
 
 VECTORS = Path(__file__).resolve().parents[1] / "vectors" / "frames.json"
 
@@ -14,4 +14,4 @@ VECTORS = Path(__file__).resolve().parents[1] / "vectors" / "frames.json"
 @pytest.fixture(scope="session")
 def vectors() -> dict[str, Any]:
     """The committed vectors of tests/vectors/frames.json (made by make_vectors.py)."""
-    return json.loads(VECTORS.read_text())
+    return loads_strict(VECTORS.read_text())

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -94,9 +95,8 @@ def test_cli_protocol_delay_json() -> None:
         app, ["protocol", "delay", "--n-signals", "6", "--ts", "0.01", "--rp", "2", "--json"]
     )
     assert result.exit_code == 0, result.output
-    import json
 
-    data = json.loads(result.stdout)
+    data = loads_strict(result.stdout)
     assert data["cycle_s"] == pytest.approx(0.07, abs=1e-12)
     assert data["tau_s"] == pytest.approx(0.21, abs=1e-12)
 
@@ -158,11 +158,10 @@ def test_reconstructor_contract() -> None:
 
 def test_cli_reproduce_fig33_json(tmp_path: Path) -> None:
     """Acceptance (issue 2): rows for T = 0.1..0.5 s; DQI beats ZOH and FOH at every T."""
-    import json
 
     result = runner.invoke(app, ["reproduce", "fig3.3", "--json", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
-    data = json.loads(result.stdout)
+    data = loads_strict(result.stdout)
     rows = {round(r["T_s"], 3): r for r in data["rows"]}
     assert {0.1, 0.2, 0.3, 0.4, 0.5} <= set(rows)
     for r in rows.values():

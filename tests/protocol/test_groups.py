@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import json
 import struct
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -243,12 +243,12 @@ def test_cli_protocol_delay_n_groups() -> None:
     args = ["protocol", "delay", "--n-signals", "6", "--n-groups", "1", "--ts", "0.035"]
     res = runner.invoke(app, [*args, "--rp", "2", "--json"])
     assert res.exit_code == 0, res.output
-    out = json.loads(res.stdout)
+    out = loads_strict(res.stdout)
     assert out["cycle_s"] == pytest.approx(0.07, abs=1e-12)
     assert out["tau_s"] == pytest.approx(0.21, abs=1e-12)
     assert out["n_groups"] == 1
     plain = ["protocol", "delay", "--n-signals", "6", "--ts", "0.01"]
-    default = json.loads(runner.invoke(app, [*plain, "--json"]).stdout)
+    default = loads_strict(runner.invoke(app, [*plain, "--json"]).stdout)
     assert default["n_groups"] == 6 and default["tau_s"] == pytest.approx(0.21, abs=1e-12)
     bad = runner.invoke(app, [*plain, "--n-groups", "7"])
     assert bad.exit_code == 2

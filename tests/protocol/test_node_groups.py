@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import pytest
+from jsonstrict import loads_strict
 
 from ground.node.ground_node import link_configs
 from ground.protocol import core
@@ -96,7 +97,8 @@ def test_tick_cost_options_are_checked_before_work(capsys: pytest.CaptureFixture
 def test_tick_cost_json_summary_names_the_figures() -> None:
     real = tick_cost.TickCost("uno-x", 10, 900.0, 990.0, 1000, 80000, 9.5, 7.0, 1.25)
     hil = tick_cost.TickCost("uno-x-hil", 10, 1900.0, 1990.0, 2000, 80000, 19.5, 17.0, 2.5)
-    out = json.loads(json.dumps(tick_cost._summary("uno", "x", real, [real, hil]), allow_nan=False))
+    summary = tick_cost._summary("uno", "x", real, [real, hil])
+    out = loads_strict(json.dumps(summary, allow_nan=False))
     assert out["cpu_load_pct"] == 9.5
     assert out["tick_cycles_median"] == 900.0 and out["tick_cycles_max"] == 1000
     assert [i["image"] for i in out["images"]] == ["uno-x", "uno-x-hil"]

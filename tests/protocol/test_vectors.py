@@ -13,6 +13,7 @@ from typing import Any
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from jsonstrict import loads_strict
 
 from ground.protocol import core, mavlink_dialect
 
@@ -131,11 +132,11 @@ def test_cli_vectors_ok_and_detects_a_tampered_file(
     committed = Path(__file__).resolve().parents[1] / "vectors" / "frames.json"
     ok = runner.invoke(app, ["protocol", "vectors", "--json", "--path", str(committed)])
     assert ok.exit_code == 0, ok.output
-    assert json.loads(ok.stdout)["ok"] is True
-    tampered = json.loads(json.dumps(vectors))
+    assert loads_strict(ok.stdout)["ok"] is True
+    tampered = loads_strict(json.dumps(vectors))
     tampered["frames"][3]["fields"]["cycle"] += 1
     path = tmp_path / "frames.json"
     path.write_text(json.dumps(tampered))
     bad = runner.invoke(app, ["protocol", "vectors", "--json", "--path", str(path)])
     assert bad.exit_code == 1
-    assert json.loads(bad.stdout)["mismatched"] == [3]
+    assert loads_strict(bad.stdout)["mismatched"] == [3]

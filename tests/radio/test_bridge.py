@@ -7,7 +7,6 @@ bridge's lateness on this loaded 2-core machine (``SLACK_S``, on the best of sev
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import signal
@@ -23,6 +22,7 @@ from pathlib import Path
 
 import pytest
 import serial
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from emulator.radio.bridge import (
@@ -285,7 +285,7 @@ def test_cli_make_ptys_bridges_and_stops_at_the_duration() -> None:
     out, err = proc.communicate(timeout=30)
     wall_s = time.monotonic() - t_start
     assert proc.returncode == 0, err
-    rep = json.loads(out.strip().splitlines()[-1])
+    rep = loads_strict(out.strip().splitlines()[-1])
     assert rep["stop"] == "duration"
     assert duration_s <= rep["elapsed_s"] <= duration_s + 0.1
     assert wall_s < duration_s + 15.0  # interpreter start-up on a loaded machine
@@ -304,7 +304,7 @@ def test_cli_without_duration_stops_on_sigterm_with_its_report() -> None:
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=10)
     assert proc.returncode == 0, err
-    assert json.loads(out.strip().splitlines()[-1])["stop"] == "interrupted"
+    assert loads_strict(out.strip().splitlines()[-1])["stop"] == "interrupted"
 
 
 @pytest.fixture()

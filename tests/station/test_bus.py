@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 
 from ground.controller.runtime import RuntimeController
 from ground.station.inputs import load_inputs, summary
@@ -100,16 +101,16 @@ def test_bus_telemetry_command_stop_config_and_two_names(climb_controller: Path)
         os.close(master)
         os.close(slave)
     run = result["run"]
-    tele = [json.loads(s.payload.to_bytes()) for s in got["a"]]
+    tele = [loads_strict(s.payload.to_bytes()) for s in got["a"]]
     # once per measurement cycle (70 ms) over the 4.5 s run, give or take the subscription start
     assert 0.8 * 4.5 / cfg.uplink_cycle_s() <= len(tele) <= 4.5 / cfg.uplink_cycle_s() + 2
     for msg in tele:
         assert all(k in msg for k in FIELDS), msg
         assert len(msg["y"]) == 6 and len(msg["u"]) == 2
     # the two names stay apart: b's one message on b, no command reached b
-    assert [json.loads(s.payload.to_bytes()) for s in got["b"]] == [{"node": "b", "t_s": 0.0}]
+    assert [loads_strict(s.payload.to_bytes()) for s in got["b"]] == [{"node": "b", "t_s": 0.0}]
     assert not commands_b and all(m["node"] == "a" for m in tele)
-    config = json.loads(replies[0].ok.payload.to_bytes())
+    config = loads_strict(replies[0].ok.payload.to_bytes())
     assert config["node"] == "a" and [m["name"] for m in config["measured"]][1] == "vx_m_s"
     # the loop followed the bus: omega from the command on, then the safe values after stop
     log = run.gnode.log
@@ -121,5 +122,5 @@ def test_bus_telemetry_command_stop_config_and_two_names(climb_controller: Path)
     safe = [c.safe for c in cfg.commands]
     assert np.allclose(u[-50:], safe, rtol=0, atol=1e-12)
     assert any(m["stopped"] for m in tele) and tele[-1]["stopped"]
-    events = [json.loads(s.payload.to_bytes())["event"] for s in got["events"]]
+    events = [loads_strict(s.payload.to_bytes())["event"] for s in got["events"]]
     assert "command" in events and "bad_command" in events and "stop" in events

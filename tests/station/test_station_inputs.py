@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 import serial
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -41,7 +42,7 @@ def _station(controller: Path, radio: str, *extra: str, node: str = "quadrotor")
 
 
 def _edited(src: Path, tmp_path: Path, **changes: object) -> Path:
-    data = json.loads(src.read_text())
+    data = loads_strict(src.read_text())
     data.update(changes)
     out = tmp_path / "edited.json"
     out.write_text(json.dumps(data))

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -149,16 +150,16 @@ def test_silent_radio_cli_exit_1_and_a_readable_record(
     lines = result.output.strip().splitlines()
     errors = [line for line in lines if line.startswith("error:")]
     assert errors == [f"error: no complete measurement cycle arrived on {os.ttyname(slave)}"]
-    parsed = [json.loads(line) for line in lines if line.startswith("{")]  # strict JSON lines
+    parsed = [loads_strict(line) for line in lines if line.startswith("{")]  # strict JSON lines
     assert any(p.get("event", {}).get("event") == "link_not_up" for p in parsed)
     assert "summary" in parsed[-1]
-    metrics = json.loads((rec / "metrics.json").read_text())
+    metrics = loads_strict((rec / "metrics.json").read_text())
     assert metrics["link"]["state"] == "waiting" and metrics["ticks"] > 400
     with np.load(rec / "trace.npz") as npz:
         assert npz["psi_r"].shape == (metrics["ticks"], 6)
         # no complete vector: the controller saw the operating point, the commands are the trim
         assert np.allclose(npz["u_cmd"], npz["u_cmd"][0])
-    events = [json.loads(x) for x in (rec / "events.jsonl").read_text().splitlines()]
+    events = [loads_strict(x) for x in (rec / "events.jsonl").read_text().splitlines()]
     assert "link_not_up" in [e["event"] for e in events]
     report = CliRunner().invoke(app, ["report", str(rec)])
     assert report.exit_code == 0, report.output

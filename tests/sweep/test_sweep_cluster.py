@@ -9,7 +9,6 @@ Short runs (0.2 s simulated) keep the points cheap; most of the time is the work
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import socket
@@ -21,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -38,11 +38,11 @@ LONG = ["--grid", "alpha_1=0.5:1:2", "--seeds", "6", "--set", "duration_s=0.2"]
 def _sweep(*args: str) -> dict:
     r = CliRunner().invoke(app, ["sweep", "quadrotor-climb", *args, "--json"])
     assert r.exit_code == 0, r.output
-    return json.loads(r.stdout)
+    return loads_strict(r.stdout)
 
 
 def _journal(out: Path) -> list[int]:
-    return [json.loads(line)["point"] for line in (out / JOURNAL).read_text().splitlines()]
+    return [loads_strict(line)["point"] for line in (out / JOURNAL).read_text().splitlines()]
 
 
 @pytest.fixture(scope="module")
@@ -140,7 +140,7 @@ def test_points_equal_wnc_sim(local_store, tmp_path):
                 ],
             )
             assert r.exit_code == 0, r.output
-            serial = flatten_metrics(json.loads(r.stdout))
+            serial = flatten_metrics(loads_strict(r.stdout))
             point = ds.sel(alpha_1=alpha, seed=seed)
             names = [v for v in ds.data_vars if v != "done"]
             stored = {v.removeprefix("metric."): float(point[v]) for v in names}

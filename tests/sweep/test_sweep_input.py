@@ -3,11 +3,11 @@ journal and its refusal of another sweep. No scenario runs here (fast)."""
 
 from __future__ import annotations
 
-import json
 import socket
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -122,7 +122,7 @@ def test_store_journal_and_resume(tmp_path):
     assert ds["eps"].values[1, 0] == 1.0 and np.isnan(ds["eps"].values[1, 1])
     assert ds["metric.seed"].values[0].tolist() == [1.0, 2.0, 3.0]  # a metric named like an axis
     assert ds["done"].values.tolist() == [[1, 1, 1], [1, 0, 0]]
-    assert json.loads(ds.attrs["wnc_sweep"])["axes"] == ["alpha_1=0.5:1.0:2", "seed=1.0:3.0:3"]
+    assert loads_strict(ds.attrs["wnc_sweep"])["axes"] == ["alpha_1=0.5:1.0:2", "seed=1.0:3.0:3"]
 
 
 def test_store_refuses_another_sweep(tmp_path):

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -53,7 +53,7 @@ def test_outside_every_area_is_refused(bank) -> None:
 def test_cli_areas_json() -> None:
     r = runner.invoke(app, ["switching", "areas", str(BANK), "--json"])
     assert r.exit_code == 0, r.output
-    out = json.loads(r.stdout)
+    out = loads_strict(r.stdout)
     assert out["dense"] is True
     assert [p["adjacent"] for p in out["points"]] == [["chi_2"], ["chi_1"]]
 
@@ -62,7 +62,7 @@ def test_cli_plan_json_and_refusal() -> None:
     r = runner.invoke(app, ["switching", "plan", str(BANK), "--from=-1,-1", "--to", "5.2,4.8",
                             "--json"])  # fmt: skip
     assert r.exit_code == 0, r.output
-    assert json.loads(r.stdout)["points"] == ["chi_1", "chi_2"]
+    assert loads_strict(r.stdout)["points"] == ["chi_1", "chi_2"]
     r = runner.invoke(app, ["switching", "plan", str(BANK), "--from", "1,0", "--to", "9,9"])
     assert r.exit_code == 1 and "outside every target area" in r.stderr
 

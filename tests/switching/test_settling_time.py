@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -84,11 +84,11 @@ def test_cli_json_as_in_the_issue() -> None:
     ]
     r = runner.invoke(app, args)
     assert r.exit_code == 0, r.output
-    out = json.loads(r.stdout)
+    out = loads_strict(r.stdout)
     assert set(out) == {"t_s", "t_s_1", "t_s_2"}
     assert out["t_s"] == pytest.approx(settling_time_expm(LAGS, 0.3, 0.01), abs=1e-8)
     lower = runner.invoke(app, [a.lower() for a in args])
-    assert lower.exit_code == 0 and json.loads(lower.stdout) == out
+    assert lower.exit_code == 0 and loads_strict(lower.stdout) == out
 
 
 @pytest.mark.parametrize(
