@@ -34,11 +34,12 @@ def write_controller(tmp_path: Path) -> Callable[..., str]:
         tau2_s: float = 0.2,
         rate_hz: float = 100.0,
         name: str = "ctrl.json",
+        plant: str = "crane",
     ) -> str:
         data = {
             "format": "wnc-controller",
             "version": 1,
-            "plant": "test",
+            "plant": plant,
             "trim": {},
             "tau1_s": tau1_s,
             "tau2_s": tau2_s,

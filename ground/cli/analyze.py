@@ -392,12 +392,14 @@ def _controller_loop(path: Path) -> tuple[Any, Any, Any, float]:
     import numpy as np
 
     from ground.controller.controller_file import ControllerFileError, load
+    from ground.controller.crosscheck import MismatchError, check_controller_plant
     from ground.controller.delay_loop import DelayedStateFeedback
     from ground.controller.stability import non_cyclic_states
 
     try:
         cf = load(path)
-    except ControllerFileError as exc:
+        check_controller_plant(cf, str(path))
+    except (ControllerFileError, MismatchError) as exc:
         raise _fail(str(exc)) from None
     lm = cf.linear_model
     A, B, C, L = (np.asarray(lm[k], dtype=float) for k in ("A", "B", "C", "L"))

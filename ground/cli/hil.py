@@ -144,6 +144,8 @@ def _run(
     from hil.serial_link import FIRST_DATA_TIMEOUT_S
 
     cfg = load_node_config(plant)
+    if scenario != "link":
+        _check_scenario_node(scenario, cfg, plant)
     wait_s = FIRST_DATA_TIMEOUT_S if timeout is None else timeout
     if write_dbc is not None:
         write_dbc.parent.mkdir(parents=True, exist_ok=True)
@@ -217,11 +219,6 @@ def _run(
             from scenarios.controllers import scenario_data
 
             entry = get_scenario(scenario)
-            if entry.plant != cfg.plant:
-                raise ValueError(
-                    f"scenario {scenario} needs a {entry.plant} image, the node description is "
-                    f"for {cfg.plant}"
-                )
 
             def run_it(out_dir: Path, write: bool, prog: Any, factory: Any) -> Any:
                 opts = ScenarioOptions(seed, T, write=write, progress=prog, node_factory=factory)
@@ -232,6 +229,40 @@ def _run(
         finally:
             for b in emulated:
                 b.close()
+
+
+def _check_scenario_node(scenario: str, cfg: Any, node_source: str) -> None:
+    """The node description of ``--plant`` fits the closed-loop scenario's controller.
+
+    The real-time scenarios design their controller for the packaged node description of their
+    plant (``load_node_config(plant)`` in ``scenarios/<plant>.py``), so a board whose node
+    description differs in plant, signals, tick or link delays would run against a controller
+    made for another loop; :class:`ground.controller.crosscheck.MismatchError` (a ValueError:
+    exit 2) says which.
+    """
+    from ground.controller.crosscheck import (
+        LoopTiming,
+        check_controller_node,
+        check_node_plant,
+        link_delays_s,
+    )
+    from ground.protocol.node_config import load_node_config
+    from scenarios import get_scenario
+
+    entry = get_scenario(scenario)
+    designed = load_node_config(entry.plant)
+    tau_u, tau_psi = link_delays_s(designed)
+    timing = LoopTiming(
+        entry.plant,
+        len(designed.commands),
+        len(designed.measured),
+        1.0 / designed.sub_s,
+        tau_u,
+        tau_psi,
+        f"the controller of scenario {scenario}",
+    )
+    check_controller_node(timing, cfg, node_source)
+    check_node_plant(cfg, node_source)
 
 
 def _report(result: dict[str, Any], scenario: str, as_json: bool) -> None:

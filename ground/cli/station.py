@@ -35,6 +35,24 @@ def _fail(message: str, code: int = 2) -> typer.Exit:
     return typer.Exit(code=code)
 
 
+def _crosscheck(inputs: Any, node: str, controller: str) -> None:
+    """The node description's plant and signals are the plant's, and the controller fits the
+    node (ground.controller.crosscheck, the check shared with `wnc hil run`)."""
+    from ground.controller.crosscheck import (
+        MismatchError,
+        check_controller_node,
+        check_node_plant,
+        timing_of_controller_file,
+    )
+
+    try:
+        check_node_plant(inputs.cfg, node)
+        timing = timing_of_controller_file(inputs.controller_file, controller)
+        check_controller_node(timing, inputs.cfg, node)
+    except MismatchError as exc:
+        raise _fail(str(exc)) from None
+
+
 def _on_sigterm(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt  # the loop stops cleanly and the record is written
 
@@ -187,6 +205,7 @@ def run(
     try:
         path, baud = parse_radio(radio)
         inputs = load_inputs(node, controller)
+        _crosscheck(inputs, node, controller)
         if record is not None and record.exists() and not record.is_dir():
             raise StationError(f"--record {record} exists and is not a folder")
         port = open_radio(path, baud)

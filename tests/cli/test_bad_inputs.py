@@ -108,7 +108,76 @@ CASES: list[tuple[str, int, str]] = [
     # hil
     ("hil run --port emulated --duration nan", 2, "--duration must be a finite number > 0 s"),
     ("hil run --port emulated --baud -1", 2, "--baud must be an integer in"),
+    # cross-checks controller <-> node description <-> plant (ground.controller.crosscheck)
+    ("analyze margin --controller {ctrl_nope}", 2, "is for plant 'nope', which is not registered"),
+    ("analyze hinf --controller {ctrl_nope}", 2, "is for plant 'nope', which is not registered"),
+    (
+        "station run --node {node_nope} --controller {ctrl_nope} --radio serial:/dev/null",
+        2,
+        "node description {node_nope} is for plant 'nope', which is not registered",
+    ),
+    (
+        "station run --node {node_typo} --controller {ctrl} --radio serial:/dev/null",
+        2,
+        "measured signal 'psi9_m' is not one of the crane plant's",
+    ),
+    (
+        "hil run --port emulated --scenario quadrotor-climb --plant {node_slow}",
+        2,
+        "the controller of scenario quadrotor-climb was designed for tau_u = 90 ms",
+    ),
+    (
+        "hil run --port emulated --scenario crane-steps --plant {node_typo}",
+        2,
+        "has a 3x5 feedback K but the node description {node_typo} has 1 commands",
+    ),
+    (
+        "hil run --port emulated --scenario quadrotor-climb --plant {node_q_typo}",
+        2,
+        "command 'V_front' is not one of the quadrotor plant's",
+    ),
 ]
+
+#: Command groups without a --json option (`wnc station run` writes --json-lines).
+NO_JSON = {"station"}
+
+#: A node description for the conftest controller (1 command, 2 measured; T_s = 20 ms, r_p = 2:
+#: 100 Hz, tau_u = 3 (1 + 1) T_s = 0.12 s, tau_psi = 3 (2 + 1) T_s = 0.18 s) with its plant and
+#: second measured signal as placeholders.
+_NODE = """plant = "{plant}"
+[link]
+slot_s = 0.02
+repeats = 2
+uplink_id = 1
+downlink_id = 2
+guard_s = 0.0
+safe_after_cycles = 3
+[firmware]
+tick_hz = 250000
+radio_baud = 250000
+bench_baud = 250000
+sysid = 1
+compid = 1
+[[measured]]
+name = "psi1_m"
+unit = "m"
+adc_channel = 0
+scale = 0.002
+offset = 0.0
+[[measured]]
+name = "{second}"
+unit = "m"
+adc_channel = 1
+scale = 0.002
+offset = 0.0
+[[command]]
+name = "w1_rad_s"
+unit = "rad/s"
+pwm_channel = 0
+min = -1.0
+max = 1.0
+safe = 0.0
+"""
 
 
 @pytest.fixture
@@ -119,8 +188,26 @@ def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, write_controller) -
     other = tmp_path / "other-run"
     other.mkdir()
     (other / RUN_MARKER).write_text("robot-meander\n")
-    ctrl = write_controller([[-1.0, -1.2]])
+    ctrl = write_controller([[-1.0, -1.2]], tau1_s=0.12, tau2_s=0.18)
+    ctrl_nope = write_controller(
+        [[-1.0, -1.2]], tau1_s=0.12, tau2_s=0.18, plant="nope", name="nope.json"
+    )
+    nodes = {
+        "node_nope": _NODE.format(plant="nope", second="psi2_m"),
+        "node_typo": _NODE.format(plant="crane", second="psi9_m"),
+        "node_slow": (ROOT / "firmware/config/quadrotor.toml")
+        .read_text()
+        .replace("slot_s = 0.01 ", "slot_s = 0.02 ")
+        .replace("repeats = 2 ", "repeats = 4 "),  # the same 200 Hz tick, twice the delays
+        "node_q_typo": (ROOT / "firmware/config/quadrotor.toml")
+        .read_text()
+        .replace('"V_f_V"', '"V_front"'),
+    }
+    for key, text in nodes.items():
+        (tmp_path / f"{key}.toml").write_text(text)
     return {
+        **{key: str(tmp_path / f"{key}.toml") for key in nodes},
+        "ctrl_nope": str(ctrl_nope),
         "tmp": str(tmp_path),
         "file": str(tmp_path / "plain.txt"),
         "junk": str(tmp_path / "junk.json"),
@@ -145,7 +232,10 @@ def test_bad_input(
     tmp_path: Path,
     strict_json,
 ) -> None:
+    if as_json and args.split(" ")[0] in NO_JSON:
+        pytest.skip(f"wnc {args.split(' ')[0]} has no --json")
     argv = [a.format(**scratch) for a in args.split(" ")]
+    needle = needle.format(**scratch)
     if as_json:
         argv.append("--json")
     before = _files(tmp_path)
@@ -166,7 +256,7 @@ def test_bad_input(
 
 def test_the_table_covers_every_command_group() -> None:
     groups = {args.split(" ")[0] for args, _, _ in CASES}
-    assert {"design", "analyze", "plant", "sim", "flash", "reproduce", "hil"} <= groups
+    assert {"design", "analyze", "plant", "sim", "flash", "reproduce", "hil", "station"} <= groups
     assert len(CASES) >= 40
 
 

@@ -58,7 +58,7 @@ def test_silent_board_suggests_flashing() -> None:
     [
         (["--scenario", "nope"], "unknown scenario 'nope'"),
         (["--can-channel", "x", "--can-interface", "kvaser"], "unknown CAN interface"),
-        (["--scenario", "crane-steps"], "needs a crane image"),
+        (["--scenario", "crane-steps"], "is for plant 'crane', the node description quadrotor"),
         (["--board", "nano"], "unknown board 'nano'"),
     ],
 )
