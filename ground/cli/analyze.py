@@ -111,7 +111,12 @@ def quadrotor(
         float | None, typer.Option("--delta-rho", help="δρ of eq. 6.13 (with --k2).")
     ] = None,
     trim: Annotated[
-        str, typer.Option("--trim", help="Trim velocities VX,VZ in m/s (§6.2).")
+        str,
+        typer.Option(
+            "--trim",
+            help="Trim velocities VX,VZ in m/s (§6.2); the trim's motor voltages must lie in "
+            "the actuator range of firmware/config/quadrotor.toml (0 to 12 V).",
+        ),
     ] = "1,0",
     tau: Annotated[float, typer.Option("--tau", help=_TAU_HELP)] = 0.3,
     as_json: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
@@ -121,9 +126,11 @@ def quadrotor(
     Give the gain either as --K (both rows) or as --k2/--rho/--delta-rho, in which case row k1
     is placed so that the delay-free poles are −(ρ + jδρ), j = 0..5 (eqs. 6.13–6.14).
     """
+    from ground.cli.limits import check_trim_options
     from ground.controller.design.quadrotor import QuadrotorDesign
 
     vx, vz = validate.pair("--trim", trim, ("VX", "VZ"), unit="m/s")
+    check_trim_options("quadrotor", {"vx_m_s": vx, "vz_m_s": vz}, f"--trim {vx:g},{vz:g} m/s")
     tau = _tau(tau)
     validate.finite_positive("--rho", rho)
     validate.finite_positive("--delta-rho", delta_rho)

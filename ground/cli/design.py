@@ -76,7 +76,9 @@ def design(
         typer.Option(
             "--trim",
             help="Operating point: values in the order of the plant's trim options "
-            "(quadrotor: VX,VZ in m/s, e.g. 1,0) or KEY=VALUE (e.g. vx=1,vz=0).",
+            "(quadrotor: VX,VZ in m/s, e.g. 1,0) or KEY=VALUE (e.g. vx=1,vz=0); the trim's "
+            "inputs must lie in the actuator range of firmware/config/PLANT.toml "
+            "(`wnc plant options PLANT`).",
         ),
     ] = None,
     tau1: Annotated[float | None, typer.Option("--tau1", help="Delay τ1 in s (thesis).")] = None,
@@ -140,6 +142,10 @@ def design(
     check = validate.finite_positive("--check", check, unit="s")
     amps = None if check_plant is None else validate.numbers("--check-plant", check_plant)
     trim_kw = _parse_trim(plant, trim or [])
+    if trim_kw:
+        from ground.cli.limits import check_trim_options
+
+        check_trim_options(plant, trim_kw, "--trim " + ",".join(trim or []))
     wants_search = search or seed is not None or budget is not None
     if plant not in ("robot", "quadrotor") and wants_search:
         raise fail(f"{plant}: the design has no search (K is printed, eq. 3.17)")

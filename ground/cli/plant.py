@@ -27,6 +27,10 @@ app = typer.Typer(
 _JSON_HELP = "Print one JSON object instead of tables."
 _EXTRA = {"allow_extra_args": True, "ignore_unknown_options": True}
 _PLANT_ARG_HELP = "Plant name (see `wnc plant list`)."
+_IGNORE_HELP = (
+    "Print a trim whose input leaves the actuator range of firmware/config/PLANT.toml "
+    "(refused otherwise)."
+)
 
 
 def _load(name: str) -> Any:
@@ -95,12 +99,17 @@ def _parse(plant: Any, args: list[str]) -> dict[str, float]:
     return kwargs
 
 
-def _trim(plant: Any, args: list[str]) -> Any:
+def _trim(plant: Any, args: list[str], ignore_limits: bool = False) -> Any:
+    from ground.cli.limits import check_trim, trim_text
+
     kwargs = _parse(plant, args)
     try:
-        return plant.trim(**kwargs)
+        op = plant.trim(**kwargs)
     except ValueError as exc:
         raise _fail(f"{plant.name}: {exc}", code=1) from None
+    what = trim_text(kwargs, _options(plant))
+    check_trim(plant, op, what, ignore_limits, "; --ignore-limits prints it anyway")
+    return op
 
 
 def _chapter(description: str) -> str:
@@ -157,11 +166,27 @@ def options(
     plant_name: Annotated[str, typer.Argument(metavar="PLANT", help=_PLANT_ARG_HELP)],
     json_out: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
 ) -> None:
-    """Operating-point options of a plant (flags of `trim` and `linearize`), with defaults."""
+    """Operating-point options of a plant (flags of `trim` and `linearize`), with defaults,
+    and the actuator range a trim must keep its inputs in (firmware/config/PLANT.toml).
+
+    JSON: `options` (flag → param, unit, default, help), `actuators` (name, unit, min, max;
+    empty for a plant without a node description of its own), `actuators_source`.
+    """
+    from ground.cli.limits import actuator_ranges
+
     plant = _load(plant_name)
     opts = _options(plant)
+    ranges = actuator_ranges(plant)
+    actuators = [
+        {"name": c.name, "unit": c.unit, "min": c.min, "max": c.max}
+        for c in (ranges[1].values() if ranges else ())
+    ]
+    source = str(ranges[0].relative_to(ranges[0].parents[2])) if ranges else None
     if json_out:
-        echo_json({"plant": plant.name, "options": opts})
+        echo_json(
+            {"plant": plant.name, "options": opts, "actuators": actuators,
+             "actuators_source": source}
+        )  # fmt: skip
         return
     from rich.console import Console
     from rich.table import Table
@@ -172,6 +197,14 @@ def options(
     for flag, spec in opts.items():
         table.add_row(f"--{flag}", str(spec["unit"]), str(spec["default"]), str(spec["help"]))
     Console().print(table)
+    if actuators:
+        Console().print(f"actuator range a trim must keep (from {source}):")
+        limits = Table()
+        for col in ("input", "unit", "min", "max"):
+            limits.add_column(col)
+        for a in actuators:
+            limits.add_row(a["name"], a["unit"], f"{a['min']:g}", f"{a['max']:g}")
+        Console().print(limits)
 
 
 @app.command("trim", context_settings=_EXTRA)
@@ -179,15 +212,19 @@ def trim(
     ctx: typer.Context,
     plant_name: Annotated[str, typer.Argument(metavar="PLANT", help=_PLANT_ARG_HELP)],
     json_out: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
+    ignore_limits: Annotated[bool, typer.Option("--ignore-limits", help=_IGNORE_HELP)] = False,
 ) -> None:
     """Operating (trim) point of PLANT; options follow: `--trim 2.5,1.5` or `--vx 2.5 --vz 1.5`.
 
-    `--trim` takes the values in the order of `wnc plant options PLANT` (quadrotor: VX,VZ).
+    `--trim` takes the values in the order of `wnc plant options PLANT` (quadrotor: VX,VZ);
+    `wnc plant options PLANT` lists each option's unit and the actuator range. A trim whose
+    input leaves the actuator range (firmware/config/PLANT.toml, e.g. quadrotor 0 to 12 V per
+    motor) is refused with exit 2 unless --ignore-limits.
 
     JSON: arrays `x`, `u`, `xi`, `y`, `psi` (SI units), `label`, `options`, `plant`, `names`.
     """
     plant = _load(plant_name)
-    op = _trim(plant, list(ctx.args))
+    op = _trim(plant, list(ctx.args), ignore_limits)
     names = {
         "x": list(plant.state_names),
         "u": list(plant.input_names),
@@ -217,14 +254,16 @@ def linearize(
     ctx: typer.Context,
     plant_name: Annotated[str, typer.Argument(metavar="PLANT", help=_PLANT_ARG_HELP)],
     json_out: Annotated[bool, typer.Option("--json", help=_JSON_HELP)] = False,
+    ignore_limits: Annotated[bool, typer.Option("--ignore-limits", help=_IGNORE_HELP)] = False,
 ) -> None:
     """Linear approximant (A, B, Q, C, L) of PLANT at its trim for the given plant options.
 
-    Q is the disturbance matrix (the thesis's Q, J or D). JSON keys: `A`, `B`, `Q`, `C`, `L`,
+    The trim is checked as in `wnc plant trim` (actuator range, --ignore-limits). Q is the
+    disturbance matrix (the thesis's Q, J or D). JSON keys: `A`, `B`, `Q`, `C`, `L`,
     `operating_point`, `plant`.
     """
     plant = _load(plant_name)
-    lm = plant.linearize(_trim(plant, list(ctx.args)))
+    lm = plant.linearize(_trim(plant, list(ctx.args), ignore_limits))
     if json_out:
         echo_json({"plant": plant.name, **lm.to_json()})
         return

@@ -87,6 +87,15 @@ CASES: list[tuple[str, int, str]] = [
     ("plant trim nope", 2, "nope"),
     ("plant trim quadrotor --bogus 1", 2, "unknown option --bogus"),
     ("plant accuracy robot", 2, "only 'crane'"),
+    (
+        "plant trim quadrotor --vx 1e9",
+        2,
+        "--vx 1e+09 m/s needs V_f_V = 1.17e+07 V, outside the actuator range 0 to 12 V",
+    ),
+    ("plant linearize crane --omega 5", 2, "needs w1_rad_s = 5 rad/s, outside the actuator"),
+    ("plant trim pmsm", 2, "the default trim needs u_q_V = 513 V, outside the actuator range"),
+    ("design quadrotor --trim 1e9,0 --out {tmp}/q.json", 2, "outside the actuator range 0 to 12"),
+    ("analyze quadrotor --K " + K6 + " --trim 1000,0", 2, "needs V_f_V = 23.7 V, outside the"),
     ("plant accuracy crane --levels a", 2, "--levels must be comma-separated finite numbers"),
     ("plant accuracy crane --tau-max -1", 2, "--tau-max must be a finite number > 0 s"),
     # sim

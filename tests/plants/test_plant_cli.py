@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 
 from ground.cli.main import app
 from ground.cli.plant import _options
+from ground.protocol.node_config import load_node_config
 from plants.registry import get_plant
 
 runner = CliRunner()
@@ -43,13 +44,14 @@ def test_trim_quadrotor_json_has_x_u_y_in_si() -> None:
 def test_negative_values_and_equals_form() -> None:
     a = _json(["trim", "quadrotor", "--vx", "-1", "--vz=-1", "--json"])
     assert abs(a["u"][0] - 5.9889) <= 0.5e-4  # thesis §6.5.3.1, ρ_0
-    b = _json(["trim", "pmsm", "--iq=5", "--load-torque", "0.01", "--json"])
-    assert b["x"][1] == 5.0 and b["xi"] == [0.01]
+    b = _json(["trim", "pmsm", "--iq=0.5", "--load-torque", "0.01", "--json"])
+    assert b["x"][1] == 0.5 and b["xi"] == [0.01]
 
 
 @pytest.mark.parametrize("name", sorted(SIZES))
 def test_linearize_json_matches_python(name: str) -> None:
-    out = _json(["linearize", name, "--json"])
+    # The printed PMSM trim needs u_q = 513 V, beyond the ±100 V bus of firmware/config/pmsm.toml.
+    out = _json(["linearize", name, "--json", *(["--ignore-limits"] if name == "pmsm" else [])])
     assert {"A", "B", "Q", "C", "L", "operating_point", "plant"} <= out.keys()
     plant = get_plant(name)
     lm = plant.linearize(plant.trim())
@@ -110,5 +112,44 @@ def test_errors_are_clear_and_nonzero(args: list[str], code: int, message: str) 
 def test_human_readable_output() -> None:
     result = runner.invoke(app, ["plant", "trim", "robot", "--z", "0.3"])
     assert result.exit_code == 0 and "q1_m" in result.stdout
-    result = runner.invoke(app, ["plant", "linearize", "pmsm"])
+    result = runner.invoke(app, ["plant", "linearize", "pmsm", "--ignore-limits"])
     assert result.exit_code == 0 and "A =" in result.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["trim", "quadrotor", "--vx", "1e9"],
+            "--vx 1e+09 m/s needs V_f_V = 1.17e+07 V, outside the actuator range 0 to 12 V "
+            "(firmware/config/quadrotor.toml)",
+        ),
+        (
+            ["linearize", "crane", "--omega", "1.5"],
+            "--omega 1.5 rad/s needs w1_rad_s = 1.5 rad/s, outside the actuator range -1 to 1",
+        ),
+        (["trim", "pmsm"], "the default trim needs u_q_V = 513 V, outside the actuator range"),
+    ],
+)
+def test_a_trim_beyond_the_actuator_range_is_refused(args: list[str], message: str) -> None:
+    result = runner.invoke(app, ["plant", *args])
+    assert result.exit_code == 2 and message in result.stderr, result.output
+    assert "--ignore-limits prints it anyway" in result.stderr
+    forced = _json([*args, "--json", "--ignore-limits"])
+    # The refusal is the node description's range, checked independently here.
+    u = forced["operating_point"]["u"] if args[0] == "linearize" else forced["u"]
+    by_name = dict(zip(get_plant(args[1]).input_names, u, strict=True))
+    cfg = load_node_config(args[1])
+    assert any(not c.min <= by_name[c.name] <= c.max for c in cfg.commands)
+
+
+def test_trims_inside_the_range_pass_and_the_range_is_listed() -> None:
+    out = _json(["trim", "quadrotor", "--vx", "10", "--json"])  # 6.04 V per motor
+    assert all(0.0 <= v <= 12.0 for v in out["u"])
+    opts = _json(["options", "quadrotor", "--json"])
+    assert opts["actuators_source"] == "firmware/config/quadrotor.toml"
+    assert [(a["name"], a["min"], a["max"]) for a in opts["actuators"]] == [
+        ("V_f_V", 0.0, 12.0),
+        ("V_r_V", 0.0, 12.0),
+    ]
+    assert _json(["options", "robot", "--json"])["actuators"] == []  # no node of its own
