@@ -229,7 +229,9 @@ def pmsm_region(
     validate.finite_positive("--psi-r", psi_r, unit="N m/A")
     l1, l2 = _grid(lambda1, "--lambda1"), _grid(lambda2, "--lambda2")
     design = PMSMDesign(psi_r=psi_r)
-    region = design.delay_independent_region(l1, l2)
+    bar = Progress("analyze pmsm-region", total=l1.size * l2.size, unit="points")
+    region = design.delay_independent_region(l1, l2, bar.update)
+    bar.close()
     result = {
         "plant": "pmsm",
         "psi_r": design.psi_r,

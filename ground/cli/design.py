@@ -10,6 +10,7 @@ import typer
 from ground.cli import validate
 from ground.cli.errors import fail
 from ground.cli.output import echo_json
+from ground.cli.progress import Progress
 
 app = typer.Typer(
     help="Design a multi-delay controller for a plant and write a controller file.",
@@ -163,12 +164,18 @@ def design(
         "seed": seed,
         "rate_hz": rate,
     }
+    bar = Progress(f"design {plant} --search", total=budget, unit="samples")
     if plant in ("robot", "quadrotor"):
         kwargs.update(search=wants_search, n_total=budget)
+        if wants_search:
+            # Without --budget the search ends when it converges: a count, no ETA.
+            kwargs["progress"] = lambda done, _total, _best: bar.update(done)
     try:
         cf, summary = module.design(**kwargs)
     except (ValueError, TypeError, KeyError, ArithmeticError) as exc:
         raise fail(f"design failed: {exc}", 1) from None
+    finally:
+        bar.close()
     if check is not None:
         from ground.controller.runtime import step_check
 

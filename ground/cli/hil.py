@@ -139,6 +139,7 @@ def _run(
 ) -> dict[str, Any]:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from ground.cli.progress import Progress as PlainProgress
     from ground.protocol.node_config import bench_database, load_node_config
     from hil.run import closed_loop, link_check
     from hil.serial_link import FIRST_DATA_TIMEOUT_S
@@ -204,9 +205,15 @@ def _run(
         disable=as_json or not err.is_terminal,
     ) as bar:
         task = bar.add_task(scenario, total=total)
+        # On a terminal the rich bar; piped, a plain line every few seconds (as `wnc sim`).
+        plain = None if err.is_terminal or as_json else PlainProgress(
+            f"hil run {scenario}", total=total, unit="s"
+        )
 
         def progress(t: float) -> None:
             bar.update(task, completed=max(t, 0.0))
+            if plain is not None:
+                plain.update(max(t, 0.0))
 
         try:
             if scenario == "link":

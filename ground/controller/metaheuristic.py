@@ -136,6 +136,8 @@ class _Sampler:
         self.best_cost = float("inf")
         self._xs: list[Array] = []
         self._js: list[float] = []
+        #: Called after each evaluated batch (progress of a search whose samples are rare).
+        self.on_batch: Callable[[], None] | None = None
 
     def reset(self) -> None:
         self._xs, self._js = [], []
@@ -160,6 +162,8 @@ class _Sampler:
                     self.best_cost, self.best_x = float(J[k]), cand[k].copy()
             self._xs = list(cand[ok])
             self._js = list(J[ok])
+            if self.on_batch is not None:
+                self.on_batch()
         return self._xs.pop(0), float(self._js.pop(0))
 
 
@@ -179,7 +183,7 @@ def contracting_random_search(
     batch_size: int = 256,
     max_draws: int | None = None,
     max_time_s: float | None = None,
-    progress: bool = True,
+    progress: bool | Callable[[int, int, float], None] = True,
     names: Sequence[str] = (),
 ) -> SearchReport:
     """Run the metaheuristic of §4.3.3 / §6.3.2.
@@ -208,8 +212,10 @@ def contracting_random_search(
         Cap on evaluated rows; default ``100 · n_total``.
     max_time_s : float, optional
         Wall-clock cap (checked before each batch); default none.
-    progress : bool
-        Show a rich progress bar on stderr.
+    progress : bool or callable
+        ``True``: a rich progress bar on stderr; a callable: called as
+        ``progress(accepted, n_total, best_cost)`` after every evaluated batch, for a caller
+        that reports progress its own way (``wnc design --search``); ``False``: nothing.
     names : sequence of str
         Parameter names, for the report.
 
@@ -244,7 +250,10 @@ def contracting_random_search(
     step12: tuple[Array, float] | None = None
     stop_reason = ""
 
-    bar, task = _progress(progress, n_total)
+    report = progress if callable(progress) else None
+    if report is not None:
+        sampler.on_batch = lambda: report(i_max, n_total, sampler.best_cost)
+    bar, task = _progress(progress is True, n_total)
     try:
         while True:  # Step 2
             rep_best: list[tuple[float, Array]] = []

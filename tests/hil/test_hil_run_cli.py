@@ -123,3 +123,14 @@ def test_closed_loop_with_the_emulated_board(tmp_path) -> None:
         assert all(tau - cfg.sub_s / 2 <= d < tau + 4 * cfg.sub_s for d in fitted), (key, fitted)
     files = {p.name for p in tmp_path.iterdir()}
     assert files >= {"metrics.json", "trace.csv", "trace.npz", "hil.json", "fig5_5_vz.png"}
+
+
+def test_piped_run_prints_plain_progress_lines(monkeypatch) -> None:
+    from ground.cli import progress as pg
+
+    monkeypatch.setattr(pg, "FIRST_AFTER_S", 0.0)
+    res = runner.invoke(app, ["hil", "run", "--port", "emulated", "--duration", "1.5"])
+    # The link verdict depends on the machine's load (tested above); the lines do not.
+    assert res.exit_code in (0, 1), res.output
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("hil run link: ")]
+    assert lines and "/1.5 s (" in lines[0] and "elapsed" in lines[0], res.stderr

@@ -21,6 +21,7 @@ Regional stability (roots left of ``Re s = λ``, λ = −1 in §2.4) uses
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -142,7 +143,12 @@ class PMSMDesign:
         il = self.inner_loop(lambda1, lambda2)
         return delay_independent_stability(il.A1, il.A3)
 
-    def delay_independent_region(self, lambda1: Array, lambda2: Array) -> NDArray[np.bool_]:
+    def delay_independent_region(
+        self,
+        lambda1: Array,
+        lambda2: Array,
+        progress: Callable[[int], None] | None = None,
+    ) -> NDArray[np.bool_]:
         """Fig. 2.2(a): where (a)–(c) hold on the grid ``lambda1 × lambda2`` (shape (n1, n2)).
 
         Parameters
@@ -151,6 +157,8 @@ class PMSMDesign:
             Values of λ1 of eq. 2.2 (1/s).
         lambda2 : ndarray, shape (n2,)
             Values of λ2 of eq. 2.2 (1/s).
+        progress : callable, optional
+            Called with the number of grid points done after each point (progress lines).
 
         Returns
         -------
@@ -161,6 +169,8 @@ class PMSMDesign:
         for i, l1 in enumerate(lambda1):
             for j, l2 in enumerate(lambda2):
                 out[i, j] = self.delay_independent(float(l1), float(l2)).stable
+                if progress is not None:
+                    progress(i * len(lambda2) + j + 1)
         return out
 
     # ------------------------------------------------------------------ outer PI (2.6)

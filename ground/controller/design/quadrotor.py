@@ -22,6 +22,7 @@ are measured (§6.2). The linear model comes from the plant (``get_plant("quadro
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -275,7 +276,7 @@ class QuadrotorDesign:
         self,
         settings: SearchSettings | None = None,
         rng: np.random.Generator | int | None = None,
-        progress: bool = True,
+        progress: bool | Callable[[int, int, float], None] = True,
         batch_size: int = 256,
         max_time_s: float | None = None,
     ) -> SearchReport:
@@ -287,8 +288,9 @@ class QuadrotorDesign:
             Default: §6.4.2's.
         rng : numpy.random.Generator or int, optional
             Random stream or seed.
-        progress : bool
-            Show a progress bar (stderr).
+        progress : bool or callable
+            Show a progress bar (stderr), or a callback (see
+            :func:`~ground.controller.metaheuristic.contracting_random_search`).
         batch_size : int
             Candidates per cost call.
         max_time_s : float, optional

@@ -12,7 +12,7 @@ column (:func:`ground.controller.runtime.realize_delay_rational`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -38,6 +38,7 @@ def design(
     rate_hz: float | None = None,
     search: bool = False,
     n_total: int | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
 ) -> tuple[Any, dict[str, Any]]:
     """Quadrotor controller file (K and the eq. 6.10 G) and a summary.
 
@@ -55,6 +56,8 @@ def design(
         Design K with the §6.3.2 search (analysis module) instead of the printed K.
     n_total : int, optional
         Search budget (accepted samples).
+    progress : callable, optional
+        ``progress(accepted, n_total, best_cost)`` during the search (the CLI's progress lines).
 
     Returns
     -------
@@ -87,7 +90,7 @@ def design(
         settings = SearchSettings(tau_s=tau1 + tau2, tau_max_s=tau1 + tau2)
         if n_total is not None:
             settings = SearchSettings(tau_s=tau1 + tau2, tau_max_s=tau1 + tau2, n_total=n_total)
-        report = qd.search(settings, rng=0 if seed is None else seed, progress=False)
+        report = qd.search(settings, rng=0 if seed is None else seed, progress=progress or False)
         K = qd.gains(report.x[None])[0]
         search_json = report.to_json()
         k_source = "§6.3.2 search (ground.controller.design.quadrotor)"

@@ -18,7 +18,7 @@ Note (READING.md): the printed ``J = 0.5642`` is ``‖(h_Ξ)_1‖∞`` alone; bo
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -74,6 +74,7 @@ def design(
     rate_hz: float | None = None,
     search: bool = False,
     n_total: int | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
 ) -> tuple[Any, dict[str, Any]]:
     """Design the robot controller and return ``(ControllerFile, summary)``.
 
@@ -91,6 +92,8 @@ def design(
         Run the §4.3.3 metaheuristic instead of using the printed K.
     n_total : int, optional
         Budget of accepted samples for the search (default §4.4's ``10^9``: convergence decides).
+    progress : callable, optional
+        ``progress(accepted, n_total, best_cost)`` during the search (the CLI's progress lines).
 
     Returns
     -------
@@ -145,7 +148,7 @@ def design(
             width_factor=0.5,
             convergence="absolute",
             rng=0 if seed is None else int(seed),
-            progress=False,
+            progress=progress or False,
             names=[f"k{i}{j}" for i, j in free],
         )
         k_free = search_report.x
