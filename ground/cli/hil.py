@@ -23,6 +23,9 @@ _LINK_DEFAULT_S = 5.0
 EMULATED_PORT = "emulated"
 _DBC = typer.Option(None, "--write-dbc", help="Also write the bench-link DBC to this file (CAN).")
 _OUT = typer.Option(None, "--out", help="Output folder of a closed-loop scenario.")
+_FORCE = typer.Option(
+    False, "--force", help="Write into an --out folder that holds another scenario's run."
+)
 
 
 def _fmt(v: Any) -> str:
@@ -73,6 +76,7 @@ def run(
         None, "--timeout", help="Longest wait for the board's first report, in seconds (default 2)."
     ),
     as_json: bool = typer.Option(False, "--json", help="Print the result as one JSON object."),
+    force: bool = _FORCE,
 ) -> None:
     """Connect to a real board running the HIL image and run it in real time."""
     from rich.console import Console
@@ -93,6 +97,10 @@ def run(
         fail(f"unknown scenario {scenario!r}; known: link, {', '.join(realtime)}")
     if can_interface not in ("socketcan", "virtual"):
         fail(f"unknown CAN interface {can_interface!r}; use socketcan or virtual")
+    if out is not None:
+        if scenario == "link":
+            fail("--out is for a closed-loop --scenario; the link check writes no folder")
+        validate.output_dir("--out", out, scenario, force)
     try:
         result = _run(
             err,
@@ -336,6 +344,7 @@ def sim(
     seed: int = _SIM_SEED,
     duration: float | None = _SIM_DUR,
     as_json: bool = _SIM_JSON,
+    force: bool = _FORCE,
 ) -> None:
     """Run a thesis scenario with the real firmware image on a simulated board (simavr, lockstep).
 
@@ -364,6 +373,7 @@ def sim(
         scenario,
         out if out is not None else Path("out") / f"hil-{scenario}",
         as_json,
+        force,
         seed=seed,
         duration_s=duration,
         node_factory=BoardNode.factory(board, elf),

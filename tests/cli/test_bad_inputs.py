@@ -117,6 +117,13 @@ CASES: list[tuple[str, int, str]] = [
     # hil
     ("hil run --port emulated --duration nan", 2, "--duration must be a finite number > 0 s"),
     ("hil run --port emulated --baud -1", 2, "--baud must be an integer in"),
+    (
+        "hil run --port emulated --scenario quadrotor-climb --out {other}",
+        2,
+        "holds a 'robot-meander' run, not 'quadrotor-climb' (--force mixes them)",
+    ),
+    ("hil run --port emulated --out {tmp}/h", 2, "--out is for a closed-loop --scenario"),
+    ("hil sim crane-steps --out {other}", 2, "holds a 'robot-meander' run, not 'crane-steps'"),
     # cross-checks controller <-> node description <-> plant (ground.controller.crosscheck)
     ("analyze margin --controller {ctrl_nope}", 2, "is for plant 'nope', which is not registered"),
     ("analyze hinf --controller {ctrl_nope}", 2, "is for plant 'nope', which is not registered"),
