@@ -68,7 +68,9 @@ class BoardNode:
     ) -> None:
         spec = BOARDS[board]
         self.cfg = cfg
-        self.board = AvrBoard(elf or firmware_elf(board, cfg.plant), spec.mcu, spec.f_cpu_hz)
+        self.image = Path(elf or firmware_elf(board, cfg.plant))
+        self._identity = {"board": board, "mcu": spec.mcu, "image": str(self.image)}
+        self.board = AvrBoard(self.image, spec.mcu, spec.f_cpu_hz)
         self._bench = BenchCodec(cfg)
         self._radio_uart = "0" if board == "uno" else "1"
         self._bench_uart = "0"
@@ -87,6 +89,27 @@ class BoardNode:
         self._released = 0  # the board's release counter, unwrapped from its STATUS frames
         self.sensor_vectors_skipped = 0
         """Sensor vectors not sent because the previous one was still entering the board."""
+
+    def counters(self) -> dict[str, object]:
+        """What a run records about the plant-side node: the board and the image it ran.
+
+        ``board``, ``mcu``, ``image`` (path), ``image_sidecar`` (the build sidecar of
+        :mod:`hil.image`: MCU, plant, node description and its SHA-256, firmware version; None
+        for an image built by hand), ``released`` (the board's release counter) and
+        ``sensor_vectors_skipped``.
+
+        Returns
+        -------
+        dict
+        """
+        from hil.image import read_sidecar
+
+        return {
+            **self._identity,
+            "image_sidecar": read_sidecar(self.image),
+            "released": self._released,
+            "sensor_vectors_skipped": self.sensor_vectors_skipped,
+        }
 
     @classmethod
     def factory(cls, board: str = "uno", elf: Path | None = None):  # -> Callable

@@ -5,7 +5,11 @@
 
     {"format": "wnc-image", "version": 1, "board": "uno", "mcu": "atmega328p",
      "plant": "quadrotor", "hil": false, "config": "firmware/config/quadrotor.toml",
-     "config_sha256": "...", "hex_sha256": "...", "size_bytes": 13778}
+     "config_sha256": "...", "hex_sha256": "...", "size_bytes": 13778,
+     "firmware_version": "2.0.0"}
+
+(``firmware_version``: the core's ``WNC_VERSION_*`` of ``firmware/core/wnc_common.h`` at build
+time.) The PIC32 images (``pic32mk-<plant>[-hil].hex``, ``mk/pic32.mk``) get the same sidecar.
 
 :func:`check_image` refuses, with one sentence each, an image that is missing, a folder, an
 ELF file, not Intel HEX, a HEX file with a bad record or checksum (parsed by the ``intelhex``
@@ -26,10 +30,12 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "CORE_HEADER",
     "SIDECAR_SUFFIX",
     "ImageError",
     "ImageInfo",
     "check_image",
+    "firmware_version",
     "read_sidecar",
     "sidecar_path",
     "write_sidecar",
@@ -39,6 +45,27 @@ SIDECAR_SUFFIX = ".image.json"
 FORMAT = "wnc-image"
 VERSION = 1
 _ELF_MAGIC = b"\x7fELF"
+#: The core header whose version macros an image is built with.
+CORE_HEADER = Path(__file__).resolve().parents[1] / "firmware" / "core" / "wnc_common.h"
+
+
+def firmware_version(header: Path | str = CORE_HEADER) -> str | None:
+    """``"MAJOR.MINOR.PATCH"`` of the ``WNC_VERSION_*`` macros of ``header`` (None if absent).
+
+    Parameters
+    ----------
+    header : path-like
+
+    Returns
+    -------
+    str or None
+    """
+    import re
+
+    text = Path(header).read_text(encoding="utf-8")
+    keys = ("MAJOR", "MINOR", "PATCH")
+    parts = [re.search(rf"#define WNC_VERSION_{k}\s+(\d+)", text) for k in keys]
+    return ".".join(m.group(1) for m in parts if m) if all(parts) else None
 
 
 class ImageError(ValueError):
@@ -164,6 +191,7 @@ def write_sidecar(
         "config_sha256": _sha256(config),
         "hex_sha256": _sha256(image),
         "size_bytes": size,
+        "firmware_version": firmware_version(),
     }
     out = sidecar_path(image)
     out.write_text(json.dumps(data, indent=1) + "\n")

@@ -41,8 +41,12 @@ $(FW_BUILD)/pic32mk-$(1)$(2).elf: $(PIC32_SRCS) $(PIC32_HDRS) $(PIC32_LDS) $(FW_
 	$(PIC32_CC) $(PIC32_CFLAGS) -I$(FW_BUILD)/$(1) -DWNC_APP_HIL=$(3) $(PIC32_LDFLAGS) \
 	  $(if $(filter 0,$(3)),$(PIC32_SIGN)) \
 	  -Wl,-Map,$$(@:.elf=.map) $(PIC32_SRCS) $(FW_APP_SRCS) $(FW_CORE_SRCS) -lgcc -o $$@
-$(FW_BUILD)/pic32mk-$(1)$(2).hex: $(FW_BUILD)/pic32mk-$(1)$(2).elf
+# The same build sidecar as the AVR images (<stem>.image.json: MCU, plant, config hash, firmware
+# version; hil/image.py), so a HIL output and `wnc flash` can name what the board runs.
+$(FW_BUILD)/pic32mk-$(1)$(2).hex: $(FW_BUILD)/pic32mk-$(1)$(2).elf hil/image.py
 	$(PIC32_OBJCOPY) -O ihex $$< $$@
+	$(VPY) -m hil.image $$@ --board pic32mk --mcu pic32mk1024mcm100 --plant $(1) \
+	  --config firmware/config/$(1).toml $(if $(2),--hil)
 PIC32_IMAGES += $(FW_BUILD)/pic32mk-$(1)$(2).hex
 endef
 

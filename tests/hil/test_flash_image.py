@@ -117,3 +117,16 @@ def test_library_refuses_too(tmp_path: Path) -> None:
         flash("uno", str(tmp_path / "tty"), MEGA)
     with pytest.raises(ImageError):
         check_image(UNO.with_suffix(".elf"), BOARDS["uno"])
+
+
+@pytest.mark.parametrize("stem", ["pic32mk-quadrotor", "pic32mk-crane-hil"])
+def test_pic32_images_get_the_same_sidecar(stem: str) -> None:
+    import hashlib
+
+    image = FW / f"{stem}.hex"
+    side = read_sidecar(image)
+    assert side is not None, f"make firmware writes {sidecar_path(image)}"
+    assert (side["board"], side["mcu"]) == ("pic32mk", "pic32mk1024mcm100")
+    assert side["plant"] == stem.split("-")[1] and side["hil"] is stem.endswith("-hil")
+    assert side["hex_sha256"] == hashlib.sha256(image.read_bytes()).hexdigest()
+    assert side["firmware_version"] == read_sidecar(UNO)["firmware_version"]  # type: ignore[index]
