@@ -31,11 +31,16 @@ from typing import Any
 
 __all__ = [
     "CORE_HEADER",
+    "PIC32_BOARD",
+    "PIC32_LDS",
+    "PIC32_MCU",
     "SIDECAR_SUFFIX",
     "ImageError",
     "ImageInfo",
     "check_image",
+    "check_pic32_image",
     "firmware_version",
+    "pic32_regions",
     "read_sidecar",
     "sidecar_path",
     "write_sidecar",
@@ -221,6 +226,15 @@ def read_sidecar(image: Path | str) -> dict[str, Any] | None:
     return data
 
 
+def _existing_hex(path: Path) -> tuple[int, int]:
+    """:func:`_parse_hex` of an existing file; :class:`ImageError` for a missing one or a folder."""
+    if not path.exists():
+        raise ImageError(f"image {path} does not exist (make firmware writes build/firmware/*.hex)")
+    if not path.is_file():
+        raise ImageError(f"image {path} is a folder, not an Intel HEX file")
+    return _parse_hex(path)
+
+
 def check_image(image: Path | str, board: Any) -> ImageInfo:
     """Check that ``image`` may be written to ``board``; nothing is sent to the board.
 
@@ -241,17 +255,19 @@ def check_image(image: Path | str, board: Any) -> ImageInfo:
         See the module docstring for each refusal.
     """
     path = Path(image)
-    if not path.exists():
-        raise ImageError(f"image {path} does not exist (make firmware writes build/firmware/*.hex)")
-    if not path.is_file():
-        raise ImageError(f"image {path} is a folder, not an Intel HEX file")
-    size, end = _parse_hex(path)
+    size, end = _existing_hex(path)
     limit = int(board.bootloader_start)
     if end > limit:
         raise ImageError(
             f"image {path} ends at 0x{end:x} but the {board.name}'s application flash ends at "
             f"0x{limit:x} (the boot section follows): it does not fit this board"
         )
+    sidecar = _check_sidecar(path, board)
+    return ImageInfo(path, size, end, sidecar)
+
+
+def _check_sidecar(path: Path, board: Any) -> dict[str, Any] | None:
+    """The sidecar of ``path`` if it names ``board.mcu`` and describes this file."""
     sidecar = read_sidecar(path)
     if sidecar is not None:
         if sidecar.get("mcu") != board.mcu:
@@ -265,7 +281,74 @@ def check_image(image: Path | str, board: Any) -> ImageInfo:
                 f"the sidecar {sidecar_path(path)} does not describe {path} (SHA-256 differs): "
                 "rebuild with make firmware"
             )
-    return ImageInfo(path, size, end, sidecar)
+    return sidecar
+
+
+#: The PIC32 image's target: its MCU and the linker script whose physical regions (``*_p``:
+#: program flash, boot flash, configuration words) an image must lie in.
+PIC32_MCU = "pic32mk1024mcm100"
+#: ``--board`` value and sidecar board name of the PIC32 images (``mk/pic32.mk``).
+PIC32_BOARD = "pic32mk"
+PIC32_LDS = Path(__file__).resolve().parents[1] / "firmware" / "pic32" / "pic32mk.ld"
+
+
+def pic32_regions(lds: Path | str = PIC32_LDS) -> list[tuple[str, int, int]]:
+    """``(name, start, end)`` of the physical memory regions (``*_p``) of the PIC32 linker script.
+
+    Parameters
+    ----------
+    lds : path-like
+
+    Returns
+    -------
+    list of (str, int, int)
+    """
+    import re
+
+    pattern = r"(\w+_p)\s*:\s*ORIGIN\s*=\s*(0x[0-9A-Fa-f]+),\s*LENGTH\s*=\s*(0x[0-9A-Fa-f]+)"
+    return [
+        (m.group(1), int(m.group(2), 16), int(m.group(2), 16) + int(m.group(3), 16))
+        for m in re.finditer(pattern, Path(lds).read_text(encoding="utf-8"))
+    ]
+
+
+def check_pic32_image(image: Path | str) -> ImageInfo:
+    """:func:`check_image` for the PIC32MK1024MCM100 (no serial bootloader: nothing is written).
+
+    Refuses what :func:`check_image` refuses for an AVR board, with the fit test replaced by:
+    every byte lies in a physical region of ``firmware/pic32/pic32mk.ld`` (an AVR image starts
+    at address 0, outside all of them); the sidecar must name :data:`PIC32_MCU`.
+
+    Parameters
+    ----------
+    image : path-like
+
+    Returns
+    -------
+    ImageInfo
+
+    Raises
+    ------
+    ImageError
+    """
+    from intelhex import IntelHex
+
+    path = Path(image)
+    size, end = _existing_hex(path)
+    ih = IntelHex()
+    ih.loadhex(str(path))
+    regions = pic32_regions()
+    for lo, hi in ih.segments():
+        if not any(start <= lo and hi <= stop for _n, start, stop in regions):
+            names = ", ".join(f"{n} 0x{a:x}-0x{b:x}" for n, a, b in regions)
+            raise ImageError(
+                f"image {path} writes 0x{lo:x}-0x{hi:x}, outside the PIC32MK1024MCM100's flash "
+                f"({names}): it is not a PIC32 image"
+            )
+    from types import SimpleNamespace
+
+    _check_sidecar(path, SimpleNamespace(name=PIC32_BOARD, mcu=PIC32_MCU))
+    return ImageInfo(path, size, end, read_sidecar(path))
 
 
 def main(argv: list[str] | None = None) -> int:

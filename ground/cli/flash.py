@@ -22,7 +22,10 @@ def flash(
         Path,
         typer.Argument(help="Intel HEX image to write (e.g. build/firmware/uno-quadrotor.hex)."),
     ],
-    board: Annotated[str, typer.Option(help="Board type: uno or mega2560.")] = "uno",
+    board: Annotated[
+        str,
+        typer.Option(help="Board type: uno or mega2560; pic32mk: check the image (--dry-run)."),
+    ] = "uno",
     port: Annotated[str, typer.Option(help="Serial port of the board, e.g. /dev/ttyUSB0.")] = "",
     baud: Annotated[
         int | None,
@@ -46,9 +49,12 @@ def flash(
     """
     from hil.flash import BOARDS, FlashError, avrdude_command
     from hil.flash import flash as do_flash
-    from hil.image import ImageError, check_image
+    from hil.image import PIC32_BOARD, ImageError, check_image
 
-    validate.choice("--board", board, sorted(BOARDS))
+    validate.choice("--board", board, [*sorted(BOARDS), PIC32_BOARD])
+    if board == PIC32_BOARD:
+        _pic32(image, dry_run, as_json)
+        return
     if not port:
         raise fail("--port is required (e.g. /dev/ttyUSB0 or /dev/ttyACM0)")
     validate.int_range("--baud", baud, BAUD_MIN, BAUD_MAX)
@@ -83,3 +89,29 @@ def flash(
         )  # fmt: skip
         return
     typer.echo(f"ok: {result.bytes_written} bytes written and verified")
+
+
+def _pic32(image: Path, dry_run: bool, as_json: bool) -> None:
+    """``--board pic32mk``: the image check only; the PIC32 has no serial bootloader here."""
+    from hil.image import PIC32_BOARD, ImageError, check_pic32_image
+
+    try:
+        info = check_pic32_image(image)
+    except ImageError as exc:
+        raise fail(str(exc)) from None
+    if not dry_run:
+        raise fail(
+            f"{image} passed the check, but wnc flash writes only the Arduino boards (through "
+            "their bootloader): write a PIC32 image with a PIC32 programmer (MPLAB IPE, "
+            "pic32prog); --dry-run checks it"
+        )
+    if info.sidecar is None:
+        typer.echo(
+            f"warning: {image} has no build sidecar ({image.stem}.image.json): its MCU is not "
+            "checked",
+            err=True,
+        )
+    if as_json:
+        echo_json({"board": PIC32_BOARD, "command": None, "dry_run": True, **info.to_json()})
+    else:
+        typer.echo(f"ok: {image} fits the PIC32MK1024MCM100 ({info.size_bytes} bytes)")

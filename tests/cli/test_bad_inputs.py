@@ -19,6 +19,7 @@ from ground.cli.validate import RUN_MARKER
 
 ROOT = Path(__file__).resolve().parents[2]
 UNO_HEX = ROOT / "build" / "firmware" / "uno-quadrotor.hex"
+PIC32_HEX = ROOT / "build" / "firmware" / "pic32mk-quadrotor.hex"
 K6 = "1,1,1,1,1,1;1,1,1,1,1,1"
 
 #: (arguments, exit status, text the error line must contain). Placeholders: {tmp} the scratch
@@ -112,6 +113,9 @@ CASES: list[tuple[str, int, str]] = [
     ("flash {uno_hex} --board nano --port /dev/null --dry-run", 2, "--board must be one of"),
     ("flash {uno_hex} --port /dev/null --baud -1 --dry-run", 2, "--baud must be an integer in"),
     ("flash {uno_hex} --dry-run", 2, "--port is required"),
+    ("flash {uno_hex} --board pic32mk --dry-run", 2, "writes 0x0-0x35fe, outside the PIC32MK"),
+    ("flash {pic32_hex} --board pic32mk", 2, "write a PIC32 image with a PIC32 programmer"),
+    ("flash {pic32_hex} --board uno --port /dev/null --dry-run", 2, "does not fit this board"),
     # reproduce
     ("reproduce fig3.3 --out {file}", 2, "is a file, not a folder"),
     # hil
@@ -230,6 +234,7 @@ def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, write_controller) -
         "ctrl": str(ctrl),
         "other": str(other),
         "uno_hex": str(UNO_HEX),
+        "pic32_hex": str(PIC32_HEX),
     }
 
 

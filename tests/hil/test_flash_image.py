@@ -11,6 +11,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -130,3 +131,17 @@ def test_pic32_images_get_the_same_sidecar(stem: str) -> None:
     assert side["plant"] == stem.split("-")[1] and side["hil"] is stem.endswith("-hil")
     assert side["hex_sha256"] == hashlib.sha256(image.read_bytes()).hexdigest()
     assert side["firmware_version"] == read_sidecar(UNO)["firmware_version"]  # type: ignore[index]
+
+
+def test_pic32_dry_run_checks_the_image_and_its_sidecar(tmp_path: Path) -> None:
+    pic32 = FW / "pic32mk-quadrotor.hex"
+    r = CliRunner().invoke(app, ["flash", str(pic32), "--board", "pic32mk", "--dry-run", "--json"])
+    assert r.exit_code == 0, r.output
+    out = loads_strict(r.stdout)
+    assert out["board"] == "pic32mk" and out["sidecar"]["mcu"] == "pic32mk1024mcm100"
+    # A PIC32 image whose sidecar names an AVR (a copied or stale sidecar) is refused.
+    img = tmp_path / "pic32mk-quadrotor.hex"
+    shutil.copy(pic32, img)
+    shutil.copy(sidecar_path(UNO), sidecar_path(img))
+    r = CliRunner().invoke(app, ["flash", str(img), "--board", "pic32mk", "--dry-run"])
+    assert r.exit_code == 2 and "was built for atmega328p (uno)" in r.stderr, r.output
