@@ -10,6 +10,7 @@ import typer
 from ground.cli import validate
 from ground.cli.errors import fail
 from ground.cli.output import echo_json
+from ground.cli.progress import Progress
 
 app = typer.Typer(
     help="Design a multi-delay controller for a plant and write a controller file.",
@@ -76,7 +77,9 @@ def design(
         typer.Option(
             "--trim",
             help="Operating point: values in the order of the plant's trim options "
-            "(quadrotor: VX,VZ in m/s, e.g. 1,0) or KEY=VALUE (e.g. vx=1,vz=0).",
+            "(quadrotor: VX,VZ in m/s, e.g. 1,0) or KEY=VALUE (e.g. vx=1,vz=0); the trim's "
+            "inputs must lie in the actuator range of firmware/config/PLANT.toml "
+            "(`wnc plant options PLANT`).",
         ),
     ] = None,
     tau1: Annotated[float | None, typer.Option("--tau1", help="Delay τ1 in s (thesis).")] = None,
@@ -140,6 +143,10 @@ def design(
     check = validate.finite_positive("--check", check, unit="s")
     amps = None if check_plant is None else validate.numbers("--check-plant", check_plant)
     trim_kw = _parse_trim(plant, trim or [])
+    if trim_kw:
+        from ground.cli.limits import check_trim_options
+
+        check_trim_options(plant, trim_kw, "--trim " + ",".join(trim or []))
     wants_search = search or seed is not None or budget is not None
     if plant not in ("robot", "quadrotor") and wants_search:
         raise fail(f"{plant}: the design has no search (K is printed, eq. 3.17)")
@@ -157,12 +164,18 @@ def design(
         "seed": seed,
         "rate_hz": rate,
     }
+    bar = Progress(f"design {plant} --search", total=budget, unit="samples")
     if plant in ("robot", "quadrotor"):
         kwargs.update(search=wants_search, n_total=budget)
+        if wants_search:
+            # Without --budget the search ends when it converges: a count, no ETA.
+            kwargs["progress"] = lambda done, _total, _best: bar.update(done)
     try:
         cf, summary = module.design(**kwargs)
     except (ValueError, TypeError, KeyError, ArithmeticError) as exc:
         raise fail(f"design failed: {exc}", 1) from None
+    finally:
+        bar.close()
     if check is not None:
         from ground.controller.runtime import step_check
 

@@ -23,6 +23,9 @@ _LINK_DEFAULT_S = 5.0
 EMULATED_PORT = "emulated"
 _DBC = typer.Option(None, "--write-dbc", help="Also write the bench-link DBC to this file (CAN).")
 _OUT = typer.Option(None, "--out", help="Output folder of a closed-loop scenario.")
+_FORCE = typer.Option(
+    False, "--force", help="Write into an --out folder that holds another scenario's run."
+)
 
 
 def _fmt(v: Any) -> str:
@@ -73,6 +76,7 @@ def run(
         None, "--timeout", help="Longest wait for the board's first report, in seconds (default 2)."
     ),
     as_json: bool = typer.Option(False, "--json", help="Print the result as one JSON object."),
+    force: bool = _FORCE,
 ) -> None:
     """Connect to a real board running the HIL image and run it in real time."""
     from rich.console import Console
@@ -93,6 +97,10 @@ def run(
         fail(f"unknown scenario {scenario!r}; known: link, {', '.join(realtime)}")
     if can_interface not in ("socketcan", "virtual"):
         fail(f"unknown CAN interface {can_interface!r}; use socketcan or virtual")
+    if out is not None:
+        if scenario == "link":
+            fail("--out is for a closed-loop --scenario; the link check writes no folder")
+        validate.output_dir("--out", out, scenario, force)
     try:
         result = _run(
             err,
@@ -139,11 +147,14 @@ def _run(
 ) -> dict[str, Any]:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from ground.cli.progress import Progress as PlainProgress
     from ground.protocol.node_config import bench_database, load_node_config
     from hil.run import closed_loop, link_check
     from hil.serial_link import FIRST_DATA_TIMEOUT_S
 
     cfg = load_node_config(plant)
+    if scenario != "link":
+        _check_scenario_node(scenario, cfg, plant)
     wait_s = FIRST_DATA_TIMEOUT_S if timeout is None else timeout
     if write_dbc is not None:
         write_dbc.parent.mkdir(parents=True, exist_ok=True)
@@ -202,9 +213,15 @@ def _run(
         disable=as_json or not err.is_terminal,
     ) as bar:
         task = bar.add_task(scenario, total=total)
+        # On a terminal the rich bar; piped, a plain line every few seconds (as `wnc sim`).
+        plain = None if err.is_terminal or as_json else PlainProgress(
+            f"hil run {scenario}", total=total, unit="s"
+        )
 
         def progress(t: float) -> None:
             bar.update(task, completed=max(t, 0.0))
+            if plain is not None:
+                plain.update(max(t, 0.0))
 
         try:
             if scenario == "link":
@@ -217,11 +234,6 @@ def _run(
             from scenarios.controllers import scenario_data
 
             entry = get_scenario(scenario)
-            if entry.plant != cfg.plant:
-                raise ValueError(
-                    f"scenario {scenario} needs a {entry.plant} image, the node description is "
-                    f"for {cfg.plant}"
-                )
 
             def run_it(out_dir: Path, write: bool, prog: Any, factory: Any) -> Any:
                 opts = ScenarioOptions(seed, T, write=write, progress=prog, node_factory=factory)
@@ -232,6 +244,40 @@ def _run(
         finally:
             for b in emulated:
                 b.close()
+
+
+def _check_scenario_node(scenario: str, cfg: Any, node_source: str) -> None:
+    """The node description of ``--plant`` fits the closed-loop scenario's controller.
+
+    The real-time scenarios design their controller for the packaged node description of their
+    plant (``load_node_config(plant)`` in ``scenarios/<plant>.py``), so a board whose node
+    description differs in plant, signals, tick or link delays would run against a controller
+    made for another loop; :class:`ground.controller.crosscheck.MismatchError` (a ValueError:
+    exit 2) says which.
+    """
+    from ground.controller.crosscheck import (
+        LoopTiming,
+        check_controller_node,
+        check_node_plant,
+        link_delays_s,
+    )
+    from ground.protocol.node_config import load_node_config
+    from scenarios import get_scenario
+
+    entry = get_scenario(scenario)
+    designed = load_node_config(entry.plant)
+    tau_u, tau_psi = link_delays_s(designed)
+    timing = LoopTiming(
+        entry.plant,
+        len(designed.commands),
+        len(designed.measured),
+        1.0 / designed.sub_s,
+        tau_u,
+        tau_psi,
+        f"the controller of scenario {scenario}",
+    )
+    check_controller_node(timing, cfg, node_source)
+    check_node_plant(cfg, node_source)
 
 
 def _report(result: dict[str, Any], scenario: str, as_json: bool) -> None:
@@ -298,6 +344,7 @@ def sim(
     seed: int = _SIM_SEED,
     duration: float | None = _SIM_DUR,
     as_json: bool = _SIM_JSON,
+    force: bool = _FORCE,
 ) -> None:
     """Run a thesis scenario with the real firmware image on a simulated board (simavr, lockstep).
 
@@ -326,6 +373,7 @@ def sim(
         scenario,
         out if out is not None else Path("out") / f"hil-{scenario}",
         as_json,
+        force,
         seed=seed,
         duration_s=duration,
         node_factory=BoardNode.factory(board, elf),

@@ -19,6 +19,7 @@ from ground.cli.validate import RUN_MARKER
 
 ROOT = Path(__file__).resolve().parents[2]
 UNO_HEX = ROOT / "build" / "firmware" / "uno-quadrotor.hex"
+PIC32_HEX = ROOT / "build" / "firmware" / "pic32mk-quadrotor.hex"
 K6 = "1,1,1,1,1,1;1,1,1,1,1,1"
 
 #: (arguments, exit status, text the error line must contain). Placeholders: {tmp} the scratch
@@ -87,6 +88,15 @@ CASES: list[tuple[str, int, str]] = [
     ("plant trim nope", 2, "nope"),
     ("plant trim quadrotor --bogus 1", 2, "unknown option --bogus"),
     ("plant accuracy robot", 2, "only 'crane'"),
+    (
+        "plant trim quadrotor --vx 1e9",
+        2,
+        "--vx 1e+09 m/s needs V_f_V = 1.17e+07 V, outside the actuator range 0 to 12 V",
+    ),
+    ("plant linearize crane --omega 5", 2, "needs w1_rad_s = 5 rad/s, outside the actuator"),
+    ("plant trim pmsm", 2, "the default trim needs u_q_V = 513 V, outside the actuator range"),
+    ("design quadrotor --trim 1e9,0 --out {tmp}/q.json", 2, "outside the actuator range 0 to 12"),
+    ("analyze quadrotor --K " + K6 + " --trim 1000,0", 2, "needs V_f_V = 23.7 V, outside the"),
     ("plant accuracy crane --levels a", 2, "--levels must be comma-separated finite numbers"),
     ("plant accuracy crane --tau-max -1", 2, "--tau-max must be a finite number > 0 s"),
     # sim
@@ -103,12 +113,91 @@ CASES: list[tuple[str, int, str]] = [
     ("flash {uno_hex} --board nano --port /dev/null --dry-run", 2, "--board must be one of"),
     ("flash {uno_hex} --port /dev/null --baud -1 --dry-run", 2, "--baud must be an integer in"),
     ("flash {uno_hex} --dry-run", 2, "--port is required"),
+    ("flash {uno_hex} --board pic32mk --dry-run", 2, "writes 0x0-0x35fe, outside the PIC32MK"),
+    ("flash {pic32_hex} --board pic32mk", 2, "write a PIC32 image with a PIC32 programmer"),
+    ("flash {pic32_hex} --board uno --port /dev/null --dry-run", 2, "does not fit this board"),
     # reproduce
     ("reproduce fig3.3 --out {file}", 2, "is a file, not a folder"),
     # hil
     ("hil run --port emulated --duration nan", 2, "--duration must be a finite number > 0 s"),
     ("hil run --port emulated --baud -1", 2, "--baud must be an integer in"),
+    (
+        "hil run --port emulated --scenario quadrotor-climb --out {other}",
+        2,
+        "holds a 'robot-meander' run, not 'quadrotor-climb' (--force mixes them)",
+    ),
+    ("hil run --port emulated --out {tmp}/h", 2, "--out is for a closed-loop --scenario"),
+    ("hil sim crane-steps --out {other}", 2, "holds a 'robot-meander' run, not 'crane-steps'"),
+    # cross-checks controller <-> node description <-> plant (ground.controller.crosscheck)
+    ("analyze margin --controller {ctrl_nope}", 2, "is for plant 'nope', which is not registered"),
+    ("analyze hinf --controller {ctrl_nope}", 2, "is for plant 'nope', which is not registered"),
+    (
+        "station run --node {node_nope} --controller {ctrl_nope} --radio serial:/dev/null",
+        2,
+        "node description {node_nope} is for plant 'nope', which is not registered",
+    ),
+    (
+        "station run --node {node_typo} --controller {ctrl} --radio serial:/dev/null",
+        2,
+        "measured signal 'psi9_m' is not one of the crane plant's",
+    ),
+    (
+        "hil run --port emulated --scenario quadrotor-climb --plant {node_slow}",
+        2,
+        "the controller of scenario quadrotor-climb was designed for tau_u = 90 ms",
+    ),
+    (
+        "hil run --port emulated --scenario crane-steps --plant {node_typo}",
+        2,
+        "has a 3x5 feedback K but the node description {node_typo} has 1 commands",
+    ),
+    (
+        "hil run --port emulated --scenario quadrotor-climb --plant {node_q_typo}",
+        2,
+        "command 'V_front' is not one of the quadrotor plant's",
+    ),
 ]
+
+#: Command groups without a --json option (`wnc station run` writes --json-lines).
+NO_JSON = {"station"}
+
+#: A node description for the conftest controller (1 command, 2 measured; T_s = 20 ms, r_p = 2:
+#: 100 Hz, tau_u = 3 (1 + 1) T_s = 0.12 s, tau_psi = 3 (2 + 1) T_s = 0.18 s) with its plant and
+#: second measured signal as placeholders.
+_NODE = """plant = "{plant}"
+[link]
+slot_s = 0.02
+repeats = 2
+uplink_id = 1
+downlink_id = 2
+guard_s = 0.0
+safe_after_cycles = 3
+[firmware]
+tick_hz = 250000
+radio_baud = 250000
+bench_baud = 250000
+sysid = 1
+compid = 1
+[[measured]]
+name = "psi1_m"
+unit = "m"
+adc_channel = 0
+scale = 0.002
+offset = 0.0
+[[measured]]
+name = "{second}"
+unit = "m"
+adc_channel = 1
+scale = 0.002
+offset = 0.0
+[[command]]
+name = "w1_rad_s"
+unit = "rad/s"
+pwm_channel = 0
+min = -1.0
+max = 1.0
+safe = 0.0
+"""
 
 
 @pytest.fixture
@@ -119,14 +208,33 @@ def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, write_controller) -
     other = tmp_path / "other-run"
     other.mkdir()
     (other / RUN_MARKER).write_text("robot-meander\n")
-    ctrl = write_controller([[-1.0, -1.2]])
+    ctrl = write_controller([[-1.0, -1.2]], tau1_s=0.12, tau2_s=0.18)
+    ctrl_nope = write_controller(
+        [[-1.0, -1.2]], tau1_s=0.12, tau2_s=0.18, plant="nope", name="nope.json"
+    )
+    nodes = {
+        "node_nope": _NODE.format(plant="nope", second="psi2_m"),
+        "node_typo": _NODE.format(plant="crane", second="psi9_m"),
+        "node_slow": (ROOT / "firmware/config/quadrotor.toml")
+        .read_text()
+        .replace("slot_s = 0.01 ", "slot_s = 0.02 ")
+        .replace("repeats = 2 ", "repeats = 4 "),  # the same 200 Hz tick, twice the delays
+        "node_q_typo": (ROOT / "firmware/config/quadrotor.toml")
+        .read_text()
+        .replace('"V_f_V"', '"V_front"'),
+    }
+    for key, text in nodes.items():
+        (tmp_path / f"{key}.toml").write_text(text)
     return {
+        **{key: str(tmp_path / f"{key}.toml") for key in nodes},
+        "ctrl_nope": str(ctrl_nope),
         "tmp": str(tmp_path),
         "file": str(tmp_path / "plain.txt"),
         "junk": str(tmp_path / "junk.json"),
         "ctrl": str(ctrl),
         "other": str(other),
         "uno_hex": str(UNO_HEX),
+        "pic32_hex": str(PIC32_HEX),
     }
 
 
@@ -145,7 +253,10 @@ def test_bad_input(
     tmp_path: Path,
     strict_json,
 ) -> None:
+    if as_json and args.split(" ")[0] in NO_JSON:
+        pytest.skip(f"wnc {args.split(' ')[0]} has no --json")
     argv = [a.format(**scratch) for a in args.split(" ")]
+    needle = needle.format(**scratch)
     if as_json:
         argv.append("--json")
     before = _files(tmp_path)
@@ -166,7 +277,7 @@ def test_bad_input(
 
 def test_the_table_covers_every_command_group() -> None:
     groups = {args.split(" ")[0] for args, _, _ in CASES}
-    assert {"design", "analyze", "plant", "sim", "flash", "reproduce", "hil"} <= groups
+    assert {"design", "analyze", "plant", "sim", "flash", "reproduce", "hil", "station"} <= groups
     assert len(CASES) >= 40
 
 

@@ -4,12 +4,12 @@ against the byte-level board emulator (``--port emulated``, hil/pty_board.py).
 
 from __future__ import annotations
 
-import json
 import os
 import tty
 from types import SimpleNamespace
 
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -58,7 +58,7 @@ def test_silent_board_suggests_flashing() -> None:
     [
         (["--scenario", "nope"], "unknown scenario 'nope'"),
         (["--can-channel", "x", "--can-interface", "kvaser"], "unknown CAN interface"),
-        (["--scenario", "crane-steps"], "needs a crane image"),
+        (["--scenario", "crane-steps"], "is for plant 'crane', the node description quadrotor"),
         (["--board", "nano"], "unknown board 'nano'"),
     ],
 )
@@ -78,7 +78,7 @@ def test_link_check_against_the_emulated_board(tmp_path) -> None:
         app,
         ["hil", "run", "--port", "emulated", "--duration", "2", "--json", "--write-dbc", str(dbc)],
     )
-    out = json.loads(res.stdout.strip().splitlines()[-1])  # one JSON object on stdout
+    out = loads_strict(res.stdout.strip().splitlines()[-1])  # one JSON object on stdout
     assert res.exit_code == (0 if out["ok"] else 1), res.output
     rows = {r["check"]: r for r in out["rows"]}
     assert rows["uplink vectors whole (one sampling instant)"]["ok"] is True, rows
@@ -100,7 +100,7 @@ def test_closed_loop_with_the_emulated_board(tmp_path) -> None:
              "--duration", "1.5", "--json", "--out", str(tmp_path)],
         )  # fmt: skip
         assert res.exit_code == 0, res.output
-        out = json.loads(res.stdout.strip().splitlines()[-1])
+        out = loads_strict(res.stdout.strip().splitlines()[-1])
         return out, SimpleNamespace(stats=out["node_stats"])
 
     # Real time assumed: repeat a run in which the host stalled a whole downlink cycle or the
@@ -123,3 +123,14 @@ def test_closed_loop_with_the_emulated_board(tmp_path) -> None:
         assert all(tau - cfg.sub_s / 2 <= d < tau + 4 * cfg.sub_s for d in fitted), (key, fitted)
     files = {p.name for p in tmp_path.iterdir()}
     assert files >= {"metrics.json", "trace.csv", "trace.npz", "hil.json", "fig5_5_vz.png"}
+
+
+def test_piped_run_prints_plain_progress_lines(monkeypatch) -> None:
+    from ground.cli import progress as pg
+
+    monkeypatch.setattr(pg, "FIRST_AFTER_S", 0.0)
+    res = runner.invoke(app, ["hil", "run", "--port", "emulated", "--duration", "1.5"])
+    # The link verdict depends on the machine's load (tested above); the lines do not.
+    assert res.exit_code in (0, 1), res.output
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("hil run link: ")]
+    assert lines and "/1.5 s (" in lines[0] and "elapsed" in lines[0], res.stderr
