@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 
 from ground.controller.switching.areas import overlap_point
 from ground.controller.switching.planner import containing
@@ -119,7 +120,7 @@ def test_trim_requests_on_the_bus() -> None:
         os.close(master)
         os.close(slave)
     run = result["run"]
-    evs = [json.loads(s.payload.to_bytes()) for s in got["events"]]
+    evs = [loads_strict(s.payload.to_bytes()) for s in got["events"]]
     kinds = [e["event"] for e in evs]
     # the queued request: planned, deferred while the link was incomplete, then switched
     first = evs[kinds.index("plan")]
@@ -147,7 +148,7 @@ def test_trim_requests_on_the_bus() -> None:
     plans = [e for e in evs if e["event"] == "plan"]
     assert len(plans) == 2 and plans[1]["plan"]["trims"][-1]["vx_m_s"] == pytest.approx(y_ov[0])
     # telemetry names the controller in use: chi_1 at the start, chi_2 after the switch
-    tele = [json.loads(s.payload.to_bytes()) for s in got["tele"]]
+    tele = [loads_strict(s.payload.to_bytes()) for s in got["tele"]]
     names = [m["controller"] for m in tele]
     assert names[0] == "chi_1" and "chi_2" in names
     assert all(m["estimator"] == "none" for m in tele)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from jsonstrict import loads_strict
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -47,7 +48,7 @@ def _corner(out: Path, scenario: str, axes: tuple[str, str], span: str, **fixed:
         for b in ds[axes[1]].values:
             kw = {axes[0]: float(a), axes[1]: float(b), **extra}
             res = run(out / "alone", ScenarioOptions(write=False, **opts), **kw)
-            serial = flatten_metrics(json.loads(json.dumps(res.metrics, allow_nan=False)))
+            serial = flatten_metrics(loads_strict(json.dumps(res.metrics, allow_nan=False)))
             point = ds.sel({axes[0]: a, axes[1]: b})
             stored = {v.removeprefix("metric."): float(point[v]) for v in names}
             assert set(stored) == set(serial)
