@@ -7,9 +7,11 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "avr_extint.h"
 #include "avr_ioport.h"
 #include "avr_uart.h"
 #include "sim_avr.h"
+#include "sim_cycle_timers.h"
 #include "sim_elf.h"
 
 enum { N_UARTS = 4, QCAP = 1u << 16, MAX_PINS = 8, EVCAP = 1u << 16 };
@@ -92,6 +94,14 @@ static void on_pin(struct avr_irq_t *irq, uint32_t value, void *param) {
     h->ev_len++;
 }
 
+/* simavr's default sleep callback ("raw" mode) usleep()s for every sleep of the MCU, pacing the
+ * simulation to real time from below; in lockstep the cycle counter is the only time, and a
+ * real-time caller paces itself (hil/live_uno.py), so a sleep costs no host time. */
+static void no_host_sleep(avr_t *avr, avr_cycle_count_t how_long) {
+    (void)avr;
+    (void)how_long;
+}
+
 wnc_hil_t *wnc_hil_open(const char *elf_path, const char *mcu, uint32_t freq_hz) {
     if (!elf_path) return NULL;
     elf_firmware_t fw;
@@ -122,6 +132,7 @@ wnc_hil_t *wnc_hil_open(const char *elf_path, const char *mcu, uint32_t freq_hz)
     if (!h) return NULL;
     h->avr = avr;
     avr_init(avr);
+    avr->sleep = no_host_sleep;
     avr->log = LOG_WARNING;
     fw.frequency = freq_hz ? freq_hz : (fw.frequency ? fw.frequency : 16000000u);
     /* A board powered at 5 V with AVcc tied to Vcc and AREF decoupled (Arduino): the ADC
@@ -130,6 +141,11 @@ wnc_hil_t *wnc_hil_open(const char *elf_path, const char *mcu, uint32_t freq_hz)
     if (!fw.avcc) fw.avcc = 5000;
     if (!fw.aref) fw.aref = 5000;
     avr_load_firmware(avr, &fw);
+    /* simavr 1.6 polls a level-triggered external interrupt pin every cycle or two ("strict"
+     * level triggering, a cycle timer) while the pin is low, as unconnected pins are here:
+     * 14 M extra steps per simulated second on the Uno, 30x its cost. The images enable no
+     * external interrupt (firmware/avr: no EIMSK), so a level is never sampled: turn it off. */
+    for (uint8_t i = 0; i < EXTINT_COUNT; i++) avr_extint_set_strict_lvl_trig(avr, i, 0);
     /* The vector table ends after the highest vector the MCU model registered. */
     for (int v = 0; v < avr->interrupts.vector_count; v++) {
         const avr_int_vector_t *iv = avr->interrupts.vector[v];
@@ -185,8 +201,20 @@ static void feed(uart_t *u) {
     }
 }
 
+/* A cycle timer at the target of wnc_hil_run_until(): simavr's sleep skips to the next cycle
+ * timer (up to 1 ms at the Uno's tick), so without it a sleeping MCU would overshoot the
+ * target and take the host's next bytes late. It does nothing: the MCU sleeps on. */
+static avr_cycle_count_t at_target(avr_t *avr, avr_cycle_count_t when, void *param) {
+    (void)avr;
+    (void)when;
+    (void)param;
+    return 0;
+}
+
 int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle) {
     if (!h) return WNC_HIL_ERR_ARG;
+    if (!h->crashed && h->avr->cycle < cycle)
+        avr_cycle_timer_register(h->avr, cycle - h->avr->cycle, at_target, h);
     while (!h->crashed && h->avr->cycle < cycle) {
         for (int i = 0; i < N_UARTS; i++) feed(&h->uart[i]);
         /* Each step's cycles are work or sleep. simavr 1.6 adds the sleep until the next timer
@@ -219,6 +247,7 @@ int wnc_hil_run_until(wnc_hil_t *h, uint64_t cycle) {
         }
         if (state == cpu_Crashed || state == cpu_Done) h->crashed = 1;
     }
+    avr_cycle_timer_cancel(h->avr, at_target, h);
     return h->crashed ? WNC_HIL_ERR_CRASHED : WNC_HIL_OK;
 }
 
