@@ -228,6 +228,32 @@ class StreamSplitter:
     bad_crc: int = 0
     _buf: bytearray = field(default_factory=bytearray)
 
+    def missing(self) -> int:
+        """Bytes still to come for the frame begun at the end of the stream (0: none begun).
+
+        Returns
+        -------
+        int
+            The begun frame's length minus the bytes of it received; while its header is still
+            incomplete, the shortest frame of its kind minus what came.
+
+        Examples
+        --------
+        >>> s = StreamSplitter()
+        >>> s.push(frame(0x123, b"\\x01\\x02")[:3])
+        []
+        >>> s.missing()
+        4
+        """
+        buf = self._buf
+        if not buf:
+            return 0
+        if buf[0] == MAVLINK2_STX:
+            need = 12 + buf[1] + (13 if buf[2] & 0x01 else 0) if len(buf) >= 3 else 12
+        else:
+            need = 5 + min(buf[3], _MAX_DLC) if len(buf) >= 4 else 5
+        return max(need - len(buf), 1)
+
     def push(self, data: bytes) -> list[tuple[int, str, int, bytes]]:
         """Feed bytes; return the frames they complete, in order.
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ground.node.interface import NodeOutput
-from ground.protocol.node_config import NodeConfig
+from ground.protocol.node_config import BENCH_STATUS_ID, NodeConfig
 from hil.avr_board import AvrBoard
 from hil.bench_link import BenchCodec, StreamSplitter, unwrap_count
 from hil.flash import BOARDS
@@ -70,6 +70,8 @@ class BoardNode:
         self.cfg = cfg
         self.board = AvrBoard(elf or firmware_elf(board, cfg.plant), spec.mcu, spec.f_cpu_hz)
         self._bench = BenchCodec(cfg)
+        # bytes of the STATUS frame on the UART (bench_link.frame: 5 + dlc)
+        self._status_len = 5 + self._bench.db.get_message_by_frame_id(BENCH_STATUS_ID).length
         self._radio_uart = "0" if board == "uno" else "1"
         self._bench_uart = "0"
         self._split = {u: StreamSplitter() for u in {self._radio_uart, self._bench_uart}}
@@ -156,6 +158,33 @@ class BoardNode:
             self.sensor_vectors_skipped += 1
             return
         self._sensors_in_s = self._queue(self._bench_uart, self._bench.sensor_frames(values))
+
+    def next_output_s(self) -> float | None:
+        """When the board's next frame will be complete, if one is on its way, else None.
+
+        A frame begun on a UART completes after its missing bytes at the UART's byte time; after
+        the ACTUATORS frames of a tick its STATUS frame follows at once. A real-time caller
+        (:mod:`hil.live_uno`) wakes then, so that it forwards frames as they complete.
+
+        Returns
+        -------
+        float or None
+            Timeline instant, s (at the earliest :attr:`time_s` plus one byte time).
+        """
+        best: float | None = None
+        for uart, splitter in self._split.items():
+            missing = splitter.missing()
+            if missing == 0 and uart == self._bench_uart and self._pending_act:
+                missing = self._status_len
+            if missing:
+                t = self.time_s + missing * self._byte_s[uart]
+                best = t if best is None else min(best, t)
+        return best
+
+    @property
+    def sensors_entered_s(self) -> float:
+        """Instant the last sensor vector sent has entered (or will have entered) the board."""
+        return self._sensors_in_s
 
     def released(self) -> int:
         """Command vectors the board's receiver has released, as of its latest STATUS frame.

@@ -18,6 +18,17 @@ latencies (< one tick when the delays are constant). Each shifts the loop's sign
 at most one tick ``T_s/r_p`` per direction, so the plant state differs by at most
 ``tol_i = 2 (T_s/r_p) max_t |ẋ_i(t)|``, with ``ẋ_i`` from the co-simulated trajectory itself.
 Float32 quantization of the frames (relative 6e-8) is far below this.
+
+With the simulated Uno as the plant side (``launch(board="uno-sim")``, :mod:`hil.live_uno`) the
+same derivation holds, with two differences. The sensor values reach the board as bench frames
+on its shared UART after the previous tick's report: a vector that entered after its tick
+(``sensors_late`` in the node's summary; the line was busy with command bytes) leaves that
+tick the previous values, one more tick of measurement delay, so then
+``tol_i = 3 (T_s/r_p) max_t |ẋ_i(t)|``. The AVR computes in IEEE single precision as the host
+build does (avr-libc's soft float; differences of an ulp per operation, relative ~1e-7), far
+below either. The board reports no scheduled release instant ``R_c``, only its release tick:
+the command link's end-to-end delay is then measured to the actual release, the first node
+tick at or after ``R_c``, i.e. up to one tick ``T_s/r_p`` longer than the scheduled one.
 """
 
 from __future__ import annotations
@@ -103,6 +114,7 @@ def launch(
     link: list[str] | None = None,
     seed: int = 1,
     rt_priority: int = 0,
+    board: str = "host",
 ) -> LiveRun:
     """Run station, bridge and emulated node as three processes; wait for all three.
 
@@ -122,6 +134,9 @@ def launch(
         Seed of the bridge's radio networks.
     rt_priority : int
         ``--rt-priority`` of the three processes (0: the normal scheduler).
+    board : str
+        ``--board`` of the plant side: ``"host"`` (the host build of the board main loop) or
+        ``"uno-sim"`` (the Uno's HIL image on simavr in real time, ``hil/live_uno.py``).
 
     Returns
     -------
@@ -153,7 +168,7 @@ def launch(
             _wnc(
                 "node", "emulate", "quadrotor", "--radio", f"serial:{pty_b}",
                 "--record", str(out_dir / "node"),
-                "--json", "--ready-file", str(ready), *rt,
+                "--json", "--ready-file", str(ready), "--board", board, *rt,
             ),
             stdout=node_out, stderr=node_err, env=env,
         )  # fmt: skip
@@ -211,7 +226,9 @@ def _frames(t: Array, lengths: Array, data: Array, shift_s: float) -> list[tuple
     return out
 
 
-def analyse(run_dir: Path, sim: dict[str, Array] | None = None) -> dict[str, Any]:
+def analyse(
+    run_dir: Path, sim: dict[str, Array] | None = None, trajectory: bool = True
+) -> dict[str, Any]:
     """Delays, incomplete cycles, lateness and the trajectory check of a live climb.
 
     Parameters
@@ -221,6 +238,8 @@ def analyse(run_dir: Path, sim: dict[str, Array] | None = None) -> dict[str, Any
     sim : dict, optional
         ``trace.npz`` arrays of ``wnc sim quadrotor-climb`` (same seed, β = 0); default: run
         it (:func:`sim_reference`).
+    trajectory : bool
+        Compare the trajectory (False: ``trajectory`` is None, no co-simulation is run).
 
     Returns
     -------
@@ -261,16 +280,22 @@ def analyse(run_dir: Path, sim: dict[str, Array] | None = None) -> dict[str, Any
     # command releases by cycle number, complete unless the node's incomplete counter moved
     t_inc = {float(t) for t, a, b in zip(nd["t"][1:], nd["incomplete"][1:], nd["incomplete"][:-1],
                                          strict=True) if a > b}  # fmt: skip
+    # R_c is NaN where the plant side cannot report it (the simulated Uno): the actual release
     rel_down = [
-        (float(t) + nd_shift, int(c), float(r) + nd_shift, float(t) not in t_inc)
+        (float(t) + nd_shift, int(c), float(r) + nd_shift if np.isfinite(r) else None,
+         float(t) not in t_inc)
         for t, c, r in nd["releases"]
-    ]
+    ]  # fmt: skip
     rel_down = [r for r in rel_down if r[0] <= t_end]
     down = link_report(down_samples, rel_down, down_cycle, cfg.sub_s, 2, t_from_s=t_from)
     delays, _ = split_samples({"uplink": up, "downlink": down})
     tau_u, tau_psi = link_delays_s(cfg)
-    sim = sim if sim is not None else sim_reference()
-    traj = _trajectory(sim, nd, nd_shift, cfg.sub_s, t_end)
+    uno = nd_m.get("uno_sim")
+    traj = None
+    if trajectory:
+        sim = sim if sim is not None else sim_reference()
+        ticks_shift = 3 if uno is not None and uno["sensors_late"] else 2  # module docstring
+        traj = _trajectory(sim, nd, nd_shift, cfg.sub_s, t_end, ticks_shift)
     return {
         "formula": {"uplink_end_to_end_s": tau_psi, "downlink_end_to_end_s": tau_u},
         "delays": delays,
@@ -280,7 +305,9 @@ def analyse(run_dir: Path, sim: dict[str, Array] | None = None) -> dict[str, Any
             "node": quantiles_s(np.asarray(nd["lateness_s"], dtype=float)),
         },
         "station": {k: st_m[k] for k in ("stop", "ticks", "late_ticks", "link", "counters")},
-        "node": {k: nd_m[k] for k in ("stop", "ticks", "incomplete_command_cycles")},
+        "node": {k: nd_m[k] for k in ("stop", "ticks", "incomplete_command_cycles")}
+        | {"board": nd_m.get("board", "host")}
+        | ({"uno_sim": uno} if uno is not None else {}),
         "trajectory": traj,
     }
 
@@ -315,7 +342,12 @@ def sim_reference(seed: int = 1, duration_s: float | None = None) -> dict[str, A
 
 
 def _trajectory(
-    sim: dict[str, Array], nd: dict[str, Array], shift_s: float, sub_s: float, t_end_s: float
+    sim: dict[str, Array],
+    nd: dict[str, Array],
+    shift_s: float,
+    sub_s: float,
+    t_end_s: float,
+    ticks_shift: int = 2,
 ) -> Any:
     from plants.registry import get_plant
 
@@ -324,13 +356,17 @@ def _trajectory(
     t_live = np.asarray(nd["t"], dtype=float) + shift_s
     x_live = np.asarray(nd["x"], dtype=float)
     keep = (t_sim >= 0.0) & (t_sim <= min(t_sim[-1], t_live[-1], t_end_s))
-    out: dict[str, Any] = {"window_s": [0.0, float(t_sim[keep][-1])], "states": {}}
+    out: dict[str, Any] = {
+        "window_s": [0.0, float(t_sim[keep][-1])],
+        "tolerance_ticks": ticks_shift,
+        "states": {},
+    }
     ok = True
     xdot = np.gradient(x_sim, t_sim, axis=0)
     for i, n in enumerate(names):
         live_i = np.interp(t_sim[keep], t_live, x_live[:, i])
         err = float(np.max(np.abs(live_i - x_sim[keep, i])))
-        tol = 2.0 * sub_s * float(np.max(np.abs(xdot[keep, i])))
+        tol = ticks_shift * sub_s * float(np.max(np.abs(xdot[keep, i])))
         out["states"][n] = {"max_abs_error": err, "tolerance": tol, "within": err <= tol}
         ok = ok and err <= tol
     out["within_tolerance"] = ok

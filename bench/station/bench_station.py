@@ -6,8 +6,11 @@ incomplete cycles, tick lateness p50/p99/max of the station and of the node, the
 tick-path cost p50/p99/max, and the trajectory against ``wnc sim quadrotor-climb`` (same seed,
 no disturbance) with the derived tolerance. Figures go to docs/benchmarks.md by hand.
 
+``--board uno-sim`` puts the Uno's HIL image on simavr, paced to real time, on the plant side
+instead of the host build of the board main loop (hil/live_uno.py).
+
 Usage: ``.venv/bin/python bench/station/bench_station.py [--duration 60] [--rt-priority 20]
-[--out DIR]`` (``make bench-station``).
+[--board host|uno-sim] [--out DIR]`` (``make bench-station``).
 """
 
 from __future__ import annotations
@@ -25,6 +28,12 @@ def main() -> int:
     ap.add_argument("--release", type=float, default=3.0, help="start of the climb, s")
     ap.add_argument("--rt-priority", type=int, default=20, help="SCHED_FIFO priority, 0 off")
     ap.add_argument("--out", type=Path, default=None, help="keep the records here")
+    ap.add_argument(
+        "--board",
+        choices=("host", "uno-sim"),
+        default="host",
+        help="plant-side firmware: host build or the Uno's image on simavr",
+    )
     args = ap.parse_args()
     if not args.duration > args.release + 7.5:
         print("error: --duration must exceed --release + 7.5 s (the climb)", file=sys.stderr)
@@ -41,7 +50,7 @@ def main() -> int:
         controller = save(loop_controller_file(quadrotor_loop(cfg), 1.0 / cfg.sub_s),
                           out / "climb.json")  # fmt: skip
         run = launch(out / "run", controller, args.duration, args.release,
-                     rt_priority=args.rt_priority)  # fmt: skip
+                     rt_priority=args.rt_priority, board=args.board)  # fmt: skip
         result = analyse(run.out_dir)
     bridge = run.bridge or {}
     result["returncodes"] = run.returncodes

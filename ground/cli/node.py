@@ -28,6 +28,22 @@ def _on_sigterm(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt  # the loop stops cleanly and the record is written
 
 
+#: ``--board`` values: the host build of the board main loop, the Uno's image on simavr.
+_BOARDS = ("host", "uno-sim")
+
+
+def _plant_side(board: str, cfg: Any, model: Any, x0: Any, step: float, fd: int) -> Any:
+    """The real-time plant side for ``--board`` (ValueError on a bad step, FileNotFoundError or
+    ImportError on a missing build)."""
+    if board == "uno-sim":
+        from hil.live_uno import SimUnoPlantSide
+
+        return SimUnoPlantSide(cfg, model, x0, step, fd)
+    from emulator.node.realtime import RealtimePlantSide
+
+    return RealtimePlantSide(cfg, model, x0, step, fd)
+
+
 def parse_trim(text: str | None) -> tuple[float, float] | None:
     """``--trim VX,VZ`` → ``(vx, vz)`` in m/s, or None; ValueError with one sentence.
 
@@ -63,6 +79,12 @@ def emulate(
         0, "--rt-priority", help="Run the loop under SCHED_FIFO at this priority (1-99; 0 off)."
     ),
     ready_file: Path = _READY,
+    board: str = typer.Option(
+        "host",
+        "--board",
+        help="Plant-side firmware: host (host build of the board main loop) or uno-sim (the "
+        "Uno's HIL image on simavr, paced to real time; unsigned commands only).",
+    ),
 ) -> None:
     """Run the plant model and the plant-side firmware (host build of the board main loop) in
     real time on a radio port: the station's counterpart without hardware.
@@ -76,6 +98,8 @@ def emulate(
     problem = check_priority(rt_priority)
     if problem:
         raise _fail(problem)
+    if board not in _BOARDS:
+        raise _fail(f"--board must be one of {', '.join(_BOARDS)} (got {board!r})")
 
     if duration is not None and not (math.isfinite(duration) and duration > 0.0):
         raise _fail(f"--duration must be a finite number of seconds > 0 (got {duration})")
@@ -96,7 +120,10 @@ def emulate(
     if not (math.isfinite(step) and 0.0 < step <= cfg.sub_s):
         raise _fail(f"--dt must be > 0 and at most T_s / r_p = {cfg.sub_s:g} s (got {dt})")
     op = model.trim(*vxz) if vxz is not None else model.trim()
-    from emulator.node.realtime import RealtimePlantSide, plant_record
+    import numpy as np
+
+    from emulator.node.realtime import plant_record
+    from ground.station.loop import quantiles_s
 
     try:
         path, baud = parse_radio(radio)
@@ -105,10 +132,10 @@ def emulate(
         raise _fail(str(exc)) from None
     try:
         try:
-            side = RealtimePlantSide(cfg, model, op.x, step, port.fd)
+            side = _plant_side(board, cfg, model, op.x, step, port.fd)
         except ValueError as exc:
             raise _fail(str(exc)) from None
-        except ImportError as exc:
+        except (ImportError, FileNotFoundError) as exc:
             raise _fail(str(exc), 1) from None
         signal.signal(signal.SIGTERM, _on_sigterm)
         try:
@@ -134,7 +161,13 @@ def emulate(
         "incomplete_command_cycles": int(rec.incomplete[-1]) if rec.incomplete else 0,
         "dt_s": step,
         "state_names": list(model.state_names),
+        "board": board,
+        "lateness": quantiles_s(np.asarray(rec.lateness_s, dtype=float)),
     }
+    if board == "uno-sim":
+        from hil.live_uno import sim_uno_record
+
+        summary["uno_sim"] = sim_uno_record(rec)
     if record is not None:
         from emulator.cosim.output import write_run
 
@@ -156,3 +189,11 @@ def emulate(
         )
     if rec.stop == "radio port closed":
         raise _fail(f"the plant side stopped because the radio port {path} was closed", 1)
+    if rec.stop == "signed commands":
+        raise _fail(
+            "the station sends signed commands, but the Uno image has no signing code (it "
+            "would drop every command): run the station unsigned for --board uno-sim",
+            1,
+        )
+    if rec.stop.startswith("firmware crashed"):
+        raise _fail(f"the simulated Uno stopped: {rec.stop}", 1)

@@ -1,7 +1,9 @@
-"""Shared fixtures of the live-station tests: the climb's controller file (written once)."""
+"""Shared fixtures of the live-station tests: the climb's controller file (written once), the
+real-time priority the three-process runs may use."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -17,3 +19,14 @@ def climb_controller(tmp_path_factory: pytest.TempPathFactory) -> Path:
     cfg = load_node_config("quadrotor")
     path = tmp_path_factory.mktemp("station") / "climb.json"
     return save(loop_controller_file(quadrotor_loop(cfg), 1.0 / cfg.sub_s), path)
+
+
+@pytest.fixture(scope="session")
+def rt_priority() -> int:
+    """``--rt-priority`` for the live runs: 20 where the system grants SCHED_FIFO, else 0."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except (OSError, AttributeError):
+        return 0
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return 20

@@ -13,7 +13,6 @@ scenarios/live_climb.py). The processes run under SCHED_FIFO when the system all
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -25,15 +24,6 @@ ATTEMPTS = 2
 TICK_S = 0.005
 
 
-def _rt_priority() -> int:
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
-    except (OSError, AttributeError):
-        return 0
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return 20
-
-
 def _disturbance(a: dict) -> str | None:
     late = {k: round(a["lateness"][k]["max_s"], 4) for k in ("station", "node")}
     inc = {k: a["delays"][k]["incomplete"] for k in ("uplink", "downlink")}
@@ -43,11 +33,13 @@ def _disturbance(a: dict) -> str | None:
 
 
 @pytest.mark.slow
-def test_live_climb_three_processes(climb_controller: Path, tmp_path: Path) -> None:
+def test_live_climb_three_processes(
+    climb_controller: Path, tmp_path: Path, rt_priority: int
+) -> None:
     sim = sim_reference()
     why = []
     for k in range(ATTEMPTS):
-        run = launch(tmp_path / f"run{k}", climb_controller, DURATION_S, rt_priority=_rt_priority())
+        run = launch(tmp_path / f"run{k}", climb_controller, DURATION_S, rt_priority=rt_priority)
         assert run.returncodes == {"station": 0, "node": 0, "bridge": 0}, run.returncodes
         a = analyse(run.out_dir, sim)
         problem = _disturbance(a)

@@ -1,0 +1,337 @@
+"""The plant side in real time on the simulated Uno (``wnc node emulate PLANT --board uno-sim``).
+
+The Uno's HIL image (``build/firmware/uno-<plant>-hil.elf``) runs on simavr
+(:class:`hil.board_node.BoardNode`, the lockstep board of the co-simulation) paced to the host's
+monotonic clock: the loop wakes on a grid of ``slice_s`` that contains every node tick
+``k T_s/r_p`` and on every radio byte, and runs the simulated MCU up to the present instant,
+so the board's time trails the host's by the run's own cost (reported per tick as lateness).
+
+The Uno has one UART for the radio and the bench link (``firmware/app``'s demultiplexer splits
+them): what the board transmits is split (:class:`hil.bench_link.StreamSplitter`, inside
+``BoardNode``) into radio frames, written to the radio port at once, and the bench report
+(ACTUATORS, STATUS), which drives the plant model; radio bytes read from the port enter the
+board's UART at the instant they were read, and the sensor values go in as bench SENSORS frames
+on the same line, as on the bench.
+
+Plant timing: the actuator values of tick ``k`` (its report arrives ≈ 3 ms after the tick, the
+uplink frame going first) are held from ``t_k`` on (RK4, step ``dt_s``, as
+:class:`emulator.node.realtime.RealtimePlantSide`); as soon as they are known, the plant state
+at the next tick ``ψ(x(t_{k+1}))`` goes into the UART, so that the board holds the values of its
+tick instant when the tick comes, unless the shared line was too busy (counted:
+``sensors_late``; the firmware samples only at a cycle start, ``wnc_main.c``). The plant stands
+at ``x0`` until the board leaves its safe state, as with the host build.
+
+What the board does not report: its receiver's cycle number and scheduled release instant
+``R_c`` (the STATUS frame carries the low byte of the release count only). The released cycle
+is the count since the first accepted command frame, whose cycle the loop decodes from the
+radio bytes it hands on (``wnc_rx.h``: the receiver locks on its first frame and releases every
+cycle from there on, held ones too, unless it resynchronizes); ``R_c`` is left NaN (the actual
+release, the first board tick at or after ``R_c``, is the tick instant).
+
+The Uno image has no signing code (issue 12): a signed command frame is dropped by its decoder.
+The loop checks the radio bytes for MAVLink 2 signed frames of the command link and stops with
+:attr:`PlantSideRun.stop` = ``"signed commands"`` rather than let every command vanish.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from emulator.node.realtime import PlantModel, PlantSideRun, RealtimePlantSide
+from ground.protocol.core import Decoder
+from ground.protocol.node_config import NodeConfig
+from hil.avr_board import BoardCrashError
+from hil.bench_link import StreamSplitter
+from hil.board_node import BoardNode, firmware_elf
+from hil.realtime import realtime_section
+
+__all__ = ["SIGNED_STOP", "SimUnoPlantSide", "SimUnoRun"]
+
+#: :attr:`PlantSideRun.stop` when the radio carries signed commands the Uno cannot verify.
+SIGNED_STOP = "signed commands"
+_READ_CHUNK = 4096
+_MAVLINK2_INCOMPAT_SIGNED = 0x01
+_EPS_S = 1e-9
+
+
+@dataclass
+class SimUnoRun(PlantSideRun):
+    """A plant-side run on the simulated Uno: :class:`PlantSideRun` and the board's extras.
+
+    Attributes
+    ----------
+    sensors_late : int
+        Sensor vectors whose last byte entered the board after the tick they were meant for
+        (that tick used the previous vector).
+    sensors_skipped : int
+        Sensor vectors not sent because the previous one was still entering the board.
+    rx_overflow_bytes : int
+        Radio bytes the simulated UART's input queue refused (a flood faster than the line).
+    signed_frames : int
+        MAVLink 2 signed frames of the command link seen on the radio.
+    first_cycle : int or None
+        Cycle of the first command frame handed to the board (None: none arrived).
+    slices : int
+        Runs of the simulated MCU.
+    tick_passed_late_s : list of float
+        Per board tick ``k`` (index ``k - 1``): how long after ``k T_s/r_p`` the run that
+        passed it ended (the tick's lateness, to the resolution of one run).
+    """
+
+    sensors_late: int = 0
+    sensors_skipped: int = 0
+    rx_overflow_bytes: int = 0
+    signed_frames: int = 0
+    first_cycle: int | None = None
+    slices: int = 0
+    tick_passed_late_s: list[float] = field(default_factory=list)
+
+
+class SimUnoPlantSide(RealtimePlantSide):
+    """Plant model + the Uno's HIL image on simavr on a radio port, in real time.
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        Node description the image was built from.
+    plant : PlantModel
+        The plant integrated between ticks.
+    x0 : array_like
+        Initial state (the stand).
+    dt_s : float
+        Plant step; must divide ``T_s / r_p``.
+    fd : int
+        Non-blocking file descriptor of the radio port.
+    elf : pathlib.Path, optional
+        Image (default ``build/firmware/uno-<plant>-hil.elf``).
+    xi : array_like, optional
+        Constant disturbance (default zeros).
+    slice_s : float
+        Longest run of the MCU between two looks at the port; must divide ``T_s / r_p``.
+    clock : callable
+        Monotonic clock, s.
+
+    Raises
+    ------
+    ValueError
+        If ``dt_s`` or ``slice_s`` does not divide the node tick.
+    FileNotFoundError
+        If the image or the simavr harness is missing (``make build``).
+    """
+
+    def __init__(
+        self,
+        cfg: NodeConfig,
+        plant: PlantModel,
+        x0: ArrayLike,
+        dt_s: float,
+        fd: int,
+        elf: Path | None = None,
+        xi: ArrayLike | None = None,
+        slice_s: float = 1e-3,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        super().__init__(cfg, plant, x0, dt_s, fd, xi, clock)
+        per_tick = cfg.sub_s / slice_s if slice_s > 0 else math.inf
+        n_per_tick = round(per_tick) if math.isfinite(per_tick) else 0
+        if n_per_tick < 1 or abs(per_tick - n_per_tick) > 1e-6:
+            raise ValueError(f"slice {slice_s} s must divide the node tick {cfg.sub_s} s")
+        self.slice_s = cfg.sub_s / n_per_tick
+        self.elf = elf if elf is not None else firmware_elf("uno", cfg.plant)
+        if not self.elf.exists():
+            raise FileNotFoundError(
+                f"the Uno image {self.elf} is missing; build it with `make firmware-app`"
+            )
+        #: the simulated board (its time starts when :meth:`run` starts the loop)
+        self.board = BoardNode(cfg, "uno", self.elf)
+
+    def run(self, duration_s: float | None) -> SimUnoRun:
+        """Run until ``duration_s`` (None: until interrupted), the port closes, the firmware
+        crashes or signed commands arrive.
+
+        Parameters
+        ----------
+        duration_s : float or None
+            Run time, s.
+
+        Returns
+        -------
+        SimUnoRun
+            Everything up to the end; :meth:`plant_side_record` adds its arrays to
+            :func:`~emulator.node.realtime.plant_record`'s.
+
+        """
+        board = self.board
+        rec = SimUnoRun()
+        with realtime_section():
+            self._run_board(rec, board, duration_s)
+        rec.sensors_skipped = board.sensor_vectors_skipped
+        return rec
+
+    def _run_board(self, rec: SimUnoRun, board: BoardNode, duration_s: float | None) -> None:
+        fd, clock, slice_s = self._fd, self._clock, self.slice_s
+        state = _PlantState(self.x0.copy(), np.asarray([c.safe for c in self.cfg.commands]))
+        board.sensors_in(self.plant.measured(state.x).tolist())
+        down = _DownlinkWatch(self.cfg.downlink_id)
+        t0 = clock()
+        rec.t0_monotonic_s = t0
+        try:
+            while True:
+                now = clock() - t0
+                if duration_s is not None and now >= duration_s:
+                    rec.stop = "duration"
+                    return
+                # wake on the slice grid, which holds every tick instant, and when the frame
+                # the board is sending completes (forwarded, or applied to the plant, at once)
+                wake = (math.floor(now / slice_s + _EPS_S) + 1) * slice_s
+                t_out = board.next_output_s()
+                if t_out is not None and t_out < wake:
+                    wake = t_out
+                wait = max(wake - now, 0.0)
+                ready, _, _ = select.select([fd], [], [], wait)
+                self._run_to(rec, board, state, clock() - t0, clock, t0)
+                if not ready:
+                    continue
+                data = self._read()
+                if data is None:
+                    rec.stop = "radio port closed"
+                    return
+                if not data:
+                    continue
+                rec.bytes_in += len(data)
+                down.push(data, rec)
+                if rec.signed_frames:
+                    rec.stop = SIGNED_STOP
+                    return
+                try:
+                    board.radio_in(data)
+                except ValueError:
+                    rec.rx_overflow_bytes += len(data)  # as a UART overrun: the bytes are lost
+        except KeyboardInterrupt:
+            rec.stop = "interrupted"
+        except BoardCrashError as exc:
+            rec.stop = f"firmware crashed ({exc})"
+
+    def _run_to(
+        self,
+        rec: SimUnoRun,
+        board: BoardNode,
+        state: _PlantState,
+        now: float,
+        clock: Callable[[], float],
+        t0: float,
+    ) -> None:
+        """Run the board to ``now``; forward its frames, apply its reports to the plant."""
+        t_before = board.time_s
+        out = board.advance(now)
+        done = clock() - t0
+        rec.slices += 1
+        sub_s = self.cfg.sub_s
+        # ticks the board passed in this run: it executed them by `done` at the latest
+        k_first = math.floor(t_before / sub_s + _EPS_S) + 1
+        for k in range(k_first, math.floor(now / sub_s + _EPS_S) + 1):
+            rec.tick_passed_late_s.append(done - k * sub_s)
+        # The uplink frame leaves after the tick's work; the transmitter sampled at the tick.
+        self._write_frames(rec, [(math.floor(t / sub_s + _EPS_S) * sub_s, f) for t, f in out.radio])
+        if not out.actuators:
+            return
+        status = out.status
+        safe = bool(status.safe) if status is not None else True
+        incomplete = status.incomplete if status is not None else 0
+        released = board.released()
+        last = rec.released[-1] if rec.released else 0
+        first = rec.first_cycle if rec.first_cycle is not None else 0
+        for n in range(last + 1, released + 1):  # the n-th release is cycle first + n - 1
+            rec.releases.append((out.actuators[-1][0], first + n - 1, math.nan))
+        for t_a, vals in out.actuators:
+            if t_a > state.t_s + _EPS_S and state.flying:  # reports lost: the last values held
+                state.x = self._rk4(state.x, state.u, round((t_a - state.t_s) / self.dt_s))
+            state.t_s = t_a
+            state.u = np.asarray(vals, dtype=float)
+            rec.t.append(t_a)
+            rec.x.append(state.x)
+            rec.u.append(vals)
+            rec.released.append(released)
+            rec.incomplete.append(incomplete)
+            rec.safe.append(safe)
+            k = round(t_a / sub_s)
+            passed = rec.tick_passed_late_s
+            rec.lateness_s.append(passed[k - 1] if 0 < k <= len(passed) else done - t_a)
+            if not state.flying and not safe:
+                state.flying = True
+                rec.t_release_s = t_a
+            if state.flying:
+                state.x = self._rk4(state.x, state.u, self._steps)
+                state.t_s = t_a + sub_s
+        # the state of the next tick goes to the board now, to be there when the tick comes
+        t_next = out.actuators[-1][0] + sub_s
+        skipped = board.sensor_vectors_skipped
+        board.sensors_in(self.plant.measured(state.x).tolist())
+        if board.sensor_vectors_skipped > skipped or board.sensors_entered_s > t_next:
+            rec.sensors_late += 1
+
+
+@dataclass
+class _PlantState:
+    """The plant as the loop integrates it: state ``x`` at ``t_s``, actuators ``u`` held."""
+
+    x: np.ndarray
+    u: np.ndarray
+    t_s: float = 0.0
+    flying: bool = False
+
+
+class _DownlinkWatch:
+    """Looks at the radio bytes on their way to the board: the first command frame's cycle, and
+    signed frames (which the Uno image cannot verify)."""
+
+    def __init__(self, link_id: int) -> None:
+        self._split = StreamSplitter()
+        self._dec = Decoder()  # no key: a signed frame with a valid CRC counts as bad_signature
+        self._link_id = link_id
+
+    def push(self, data: bytes, rec: SimUnoRun) -> None:
+        for _, kind, _, frame in self._split.push(data):
+            if kind != "radio":
+                continue
+            if frame[2] & _MAVLINK2_INCOMPAT_SIGNED:
+                before = self._dec.counters["bad_signature"]
+                self._dec.push(frame)
+                rec.signed_frames += self._dec.counters["bad_signature"] - before
+            elif rec.first_cycle is None:
+                for fr in self._dec.push(frame):
+                    if fr.link_id == self._link_id:
+                        rec.first_cycle = fr.cycle
+                        break
+
+
+def sim_uno_record(rec: SimUnoRun) -> dict[str, object]:
+    """JSON-able figures of a simulated-Uno run for the plant side's summary.
+
+    Parameters
+    ----------
+    rec : SimUnoRun
+        The run.
+
+    Returns
+    -------
+    dict
+        ``sensors_late``, ``sensors_skipped``, ``rx_overflow_bytes``, ``signed_frames``,
+        ``first_cycle``, ``slices``.
+    """
+    return {
+        "sensors_late": rec.sensors_late,
+        "sensors_skipped": rec.sensors_skipped,
+        "rx_overflow_bytes": rec.rx_overflow_bytes,
+        "signed_frames": rec.signed_frames,
+        "first_cycle": rec.first_cycle,
+        "slices": rec.slices,
+    }

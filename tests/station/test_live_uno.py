@@ -1,0 +1,119 @@
+"""Station ↔ radio bridge ↔ the simulated Uno (``wnc node emulate quadrotor --board uno-sim``)
+as three processes over ptys: the link comes up, the delays equal the formula, the records read.
+
+The 60 s run with the trajectory check is ``bench/station/bench_station.py --board uno-sim``.
+Bounds (module docstring of scenarios/live_climb.py, hil/live_uno.py): the measurement link's
+end-to-end delay to its scheduled release (the station's receiver) is ``τ_ψ + guard + d_floor``
+with ``d_floor`` below one tick; the command link's is measured to the Uno's actual release
+(the board reports no scheduled instant), the first node tick at or after ``R_c``: up to one
+tick more. Spreads below one tick, as in test_live_climb.py (the issue's 1 ms is checked by
+the 60 s benchmark: one host stall of a few hundred microseconds moves a min-filter estimate).
+
+Plus what needs no station: a station that signs its commands is refused in one sentence
+(the Uno image has no signing code), and a bad ``--board`` is an input error.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+import tty
+from pathlib import Path
+
+import pytest
+
+from scenarios.live_climb import analyse, launch
+
+DURATION_S = 8.0
+RELEASE_S = 2.0
+TICK_S = 0.005
+ATTEMPTS = 2
+_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _pty() -> tuple[int, str]:
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    path = os.ttyname(slave)
+    os.close(slave)
+    return master, path
+
+
+def _node(*args: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess[str]:
+    cmd = [sys.executable, "-m", "ground.cli.main", "node", "emulate", "quadrotor", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, cwd=_ROOT)
+
+
+@pytest.mark.slow
+def test_three_processes_with_the_simulated_uno(
+    climb_controller: Path, tmp_path: Path, rt_priority: int
+) -> None:
+    why = []
+    for k in range(ATTEMPTS):
+        run = launch(tmp_path / f"run{k}", climb_controller, DURATION_S, RELEASE_S,
+                     rt_priority=rt_priority, board="uno-sim")  # fmt: skip
+        assert run.returncodes == {"station": 0, "node": 0, "bridge": 0}, run.returncodes
+        # the records read: both traces and metrics (analyse loads them), no trajectory here
+        a = analyse(run.out_dir, trajectory=False)
+        inc = {d: a["delays"][d]["incomplete"] for d in ("uplink", "downlink")}
+        if not any(inc.values()):
+            break
+        why.append(f"incomplete cycles {inc}, node lateness {a['lateness']['node']}")
+    else:
+        pytest.fail(f"the host did not keep real time in {ATTEMPTS} runs: {why}")
+    assert a["station"]["link"]["state"] == "up"
+    assert a["node"]["board"] == "uno-sim"
+    assert a["node"]["uno_sim"]["first_cycle"] == 0  # the station's first cycle
+    bounds = {"uplink": TICK_S, "downlink": 2 * TICK_S}  # docstring
+    for link, key in (("uplink", "uplink_end_to_end_s"), ("downlink", "downlink_end_to_end_s")):
+        e2e = a["delays"][link]["end_to_end"]
+        assert e2e["n"] > 40, link
+        tau = a["formula"][key]
+        assert tau <= e2e["min_s"] and e2e["max_s"] < tau + bounds[link], (link, e2e)
+        assert e2e["spread_s"] < TICK_S, (link, e2e)
+
+
+def test_signed_commands_are_refused(tmp_path: Path) -> None:
+    """A signed command frame on the radio stops the Uno plant side with one sentence."""
+    from ground.node.ground_node import link_configs
+    from ground.protocol.core import Transmitter
+    from ground.protocol.node_config import load_node_config
+
+    cfg = load_node_config("quadrotor")
+    _, down = link_configs(cfg)
+    tx = Transmitter(down)
+    tx.set_signing(bytes(range(32)), link_id=cfg.downlink_id)
+    sub_ticks = down.slot_ticks // down.repeats
+    frames = b"".join(tx.tick(k * sub_ticks, [6.0, 6.0]) or b"" for k in range(8))
+    assert frames[0] == 0xFD and frames[2] & 0x01, "the transmitter signs"
+    master, path = _pty()
+    ready = tmp_path / "ready"
+    cmd = [sys.executable, "-m", "ground.cli.main", "node", "emulate", "quadrotor",
+           "--board", "uno-sim", "--radio", f"serial:{path}", "--duration", "20",
+           "--ready-file", str(ready)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=_ROOT)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60.0
+        while not ready.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        os.write(master, frames)  # the port is open: the plant side reads them
+        _, stderr = proc.communicate(timeout=60.0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        os.close(master)
+    r = subprocess.CompletedProcess(cmd, proc.returncode, "", stderr)
+    assert r.returncode == 1, r.stderr
+    err = r.stderr.strip().splitlines()[-1]
+    assert err.startswith("error: the station sends signed commands"), err
+    assert "Traceback" not in r.stderr
+
+
+def test_bad_board_is_an_input_error() -> None:
+    r = _node("--board", "mega", "--radio", "serial:/dev/null", "--duration", "1")
+    assert r.returncode == 2
+    assert r.stderr.strip() == "error: --board must be one of host, uno-sim (got 'mega')"
