@@ -22,11 +22,14 @@ tick instant when the tick comes, unless the shared line was too busy (counted:
 at ``x0`` until the board leaves its safe state, as with the host build.
 
 What the board does not report: its receiver's cycle number and scheduled release instant
-``R_c`` (the STATUS frame carries the low byte of the release count only). The released cycle
-is the count since the first accepted command frame, whose cycle the loop decodes from the
-radio bytes it hands on (``wnc_rx.h``: the receiver locks on its first frame and releases every
-cycle from there on, held ones too, unless it resynchronizes); ``R_c`` is left NaN (the actual
-release, the first board tick at or after ``R_c``, is the tick instant).
+``R_c`` (the STATUS frame carries the low byte of the release count only). The first released
+cycle is the first command frame's, which the loop decodes from the radio bytes it hands on
+(``wnc_rx.h``: the receiver locks on its first frame and releases every cycle from there on,
+held ones too); each later release is as many cycles after the previous one as the time
+between them holds (the transmitter numbers its cycles by time, and a resynchronization
+re-locks to that numbering): exact while the command delay changes by less than half a cycle
+from one release to the next. ``R_c`` is left NaN (the actual release, the first board tick at
+or after ``R_c``, is the tick instant).
 
 The Uno image has no signing code (issue 12): a signed command frame is dropped by its decoder.
 The loop checks the radio bytes for MAVLink 2 signed frames of the command link and stops with
@@ -248,9 +251,8 @@ class SimUnoPlantSide(RealtimePlantSide):
         incomplete = status.incomplete if status is not None else 0
         released = board.released()
         last = rec.released[-1] if rec.released else 0
-        first = rec.first_cycle if rec.first_cycle is not None else 0
-        for n in range(last + 1, released + 1):  # the n-th release is cycle first + n - 1
-            rec.releases.append((out.actuators[-1][0], first + n - 1, math.nan))
+        if released > last:
+            self._add_releases(rec, out.actuators[-1][0], released - last)
         for t_a, vals in out.actuators:
             if t_a > state.t_s + _EPS_S and state.flying:  # reports lost: the last values held
                 state.x = self._rk4(state.x, state.u, round((t_a - state.t_s) / self.dt_s))
@@ -277,6 +279,20 @@ class SimUnoPlantSide(RealtimePlantSide):
         board.sensors_in(self.plant.measured(state.x).tolist())
         if board.sensor_vectors_skipped > skipped or board.sensors_entered_s > t_next:
             rec.sensors_late += 1
+
+    def _add_releases(self, rec: SimUnoRun, t_s: float, n_new: int) -> None:
+        """Record ``n_new`` releases reported at ``t_s``, numbering their cycles (module
+        docstring): the first is the first command frame's cycle; the last of a batch is as
+        many cycles after the previous release as the time between them holds (at least one
+        per release), the others of the batch just before it."""
+        cycle_s = self.cfg.downlink_cycle_s()
+        if rec.releases:
+            t_prev, c_prev = rec.releases[-1][0], int(rec.releases[-1][1])
+            c_last = c_prev + max(n_new, round((t_s - t_prev) / cycle_s))
+        else:
+            c_last = (rec.first_cycle or 0) + n_new - 1
+        for c in range(c_last - n_new + 1, c_last + 1):
+            rec.releases.append((t_s, c, math.nan))
 
 
 @dataclass

@@ -117,3 +117,27 @@ def test_bad_board_is_an_input_error() -> None:
     r = _node("--board", "mega", "--radio", "serial:/dev/null", "--duration", "1")
     assert r.returncode == 2
     assert r.stderr.strip() == "error: --board must be one of host, uno-sim (got 'mega')"
+
+
+def test_release_cycles_follow_the_transmitters_time_numbering() -> None:
+    """Consecutive releases are one cycle apart; after a stall, a batch ends at the cycle the
+    elapsed time holds; the first is the first command frame's cycle (hil/live_uno.py)."""
+    from ground.protocol.node_config import load_node_config
+    from hil.live_uno import SimUnoPlantSide, SimUnoRun
+    from plants.registry import get_plant
+
+    cfg = load_node_config("quadrotor")
+    model = get_plant("quadrotor")
+    master, slave = os.openpty()
+    try:
+        side = SimUnoPlantSide(cfg, model, model.trim().x, cfg.sub_s, slave)
+        rec = SimUnoRun(first_cycle=5)
+        c_s = cfg.downlink_cycle_s()
+        side._add_releases(rec, 1.0, 1)
+        side._add_releases(rec, 1.0 + c_s + 0.004, 1)  # the next cycle, a tick late
+        side._add_releases(rec, 1.0 + 4 * c_s, 1)  # a resync skipped two cycles
+        side._add_releases(rec, 1.0 + 13 * c_s, 3)  # a 0.27 s stall: three at once
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert [int(c) for _, c, _ in rec.releases] == [5, 6, 9, 16, 17, 18]
