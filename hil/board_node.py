@@ -89,6 +89,9 @@ class BoardNode:
         self._released = 0  # the board's release counter, unwrapped from its STATUS frames
         self.sensor_vectors_skipped = 0
         """Sensor vectors not sent because the previous one was still entering the board."""
+        self.released_at_reports: list[int] = []
+        """The release count at each actuator record of the last :meth:`advance` (its STATUS
+        frame's), so that a caller knows the tick of each release after a batch of ticks."""
 
     @classmethod
     def factory(cls, board: str = "uno", elf: Path | None = None):  # -> Callable
@@ -181,6 +184,19 @@ class BoardNode:
                 best = t if best is None else min(best, t)
         return best
 
+    def pending_actuators(self) -> tuple[float, ...] | None:
+        """Actuator values of the report under way: all its ACTUATORS frames arrived, its
+        STATUS frame (which :meth:`advance` waits for) not yet; None otherwise.
+
+        Returns
+        -------
+        tuple of float or None
+            One value per command, the node config's order.
+        """
+        if len(self._pending_act) != len(self._cmd_names):
+            return None
+        return tuple(self._pending_act[n] for n in self._cmd_names)
+
     @property
     def sensors_entered_s(self) -> float:
         """Instant the last sensor vector sent has entered (or will have entered) the board."""
@@ -210,6 +226,7 @@ class BoardNode:
         """
         self.board.run_until(t_s - self._t0)
         out = NodeOutput()
+        self.released_at_reports = []
         f = self.board.freq_hz
         for uart, splitter in self._split.items():
             data, cycles = self.board.uart_recv(uart)
@@ -242,6 +259,7 @@ class BoardNode:
             self._released = unwrap_count(self._released, released_lsb)
             t_values = self._t0 + self._unwrap(tick) / self.cfg.tick_hz
             if len(self._pending_act) == len(self._cmd_names):
+                self.released_at_reports.append(self._released)
                 out.actuators.append(
                     (t_values, tuple(self._pending_act[n] for n in self._cmd_names))
                 )

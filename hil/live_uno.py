@@ -49,6 +49,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from emulator.node.realtime import PlantModel, PlantSideRun, RealtimePlantSide
+from ground.node.interface import NodeOutput
 from ground.protocol.core import Decoder
 from ground.protocol.node_config import NodeConfig
 from hil.avr_board import BoardCrashError
@@ -244,16 +245,24 @@ class SimUnoPlantSide(RealtimePlantSide):
             rec.tick_passed_late_s.append(done - k * sub_s)
         # The uplink frame leaves after the tick's work; the transmitter sampled at the tick.
         self._write_frames(rec, [(math.floor(t / sub_s + _EPS_S) * sub_s, f) for t, f in out.radio])
-        if not out.actuators:
-            return
+        if out.actuators:
+            self._apply_reports(rec, board, state, out, done)
+        self._send_early(rec, board, state)
+
+    def _apply_reports(
+        self, rec: SimUnoRun, board: BoardNode, state: _PlantState, out: NodeOutput, done: float
+    ) -> None:
+        """Record the ticks whose report completed, integrate the plant over them and send the
+        next tick's sensor values (unless :meth:`_send_early` sent the same already)."""
+        sub_s = self.cfg.sub_s
         status = out.status
         safe = bool(status.safe) if status is not None else True
         incomplete = status.incomplete if status is not None else 0
-        released = board.released()
         last = rec.released[-1] if rec.released else 0
-        if released > last:
-            self._add_releases(rec, out.actuators[-1][0], released - last)
-        for t_a, vals in out.actuators:
+        for (t_a, vals), released in zip(out.actuators, board.released_at_reports, strict=True):
+            if released > last:
+                self._add_releases(rec, t_a, released - last)
+                last = released
             if t_a > state.t_s + _EPS_S and state.flying:  # reports lost: the last values held
                 state.x = self._rk4(state.x, state.u, round((t_a - state.t_s) / self.dt_s))
             state.t_s = t_a
@@ -274,10 +283,35 @@ class SimUnoPlantSide(RealtimePlantSide):
                 state.x = self._rk4(state.x, state.u, self._steps)
                 state.t_s = t_a + sub_s
         # the state of the next tick goes to the board now, to be there when the tick comes
-        t_next = out.actuators[-1][0] + sub_s
+        k_next = round(out.actuators[-1][0] / sub_s) + 1
+        early = state.early_x if state.early_tick == k_next else None
+        if early is None or not np.array_equal(early, state.x):
+            self._send_sensors(rec, board, state.x, k_next)
+
+    def _send_early(self, rec: SimUnoRun, board: BoardNode, state: _PlantState) -> None:
+        """Send the next tick's sensor values as soon as the ACTUATORS frames of the tick under
+        way are in, without waiting for its STATUS frame (13 bytes, 0.5 ms at 250 kbit/s): the
+        shared line then has more time to carry them before the next tick."""
+        vals = board.pending_actuators()
+        if vals is None:
+            return
+        sub_s = self.cfg.sub_s
+        k = math.floor(board.time_s / sub_s + _EPS_S)  # the tick whose report is under way
+        if state.early_tick == k + 1 or (state.flying and round(state.t_s / sub_s) != k):
+            return  # sent already, or a report is missing: the STATUS path decides
+        x = (
+            self._rk4(state.x, np.asarray(vals, dtype=float), self._steps)
+            if state.flying
+            else state.x
+        )
+        state.early_tick, state.early_x = k + 1, x
+        self._send_sensors(rec, board, x, k + 1)
+
+    def _send_sensors(self, rec: SimUnoRun, board: BoardNode, x: np.ndarray, k: int) -> None:
+        """Sensor values of the plant state ``x`` to the board, for its tick ``k``."""
         skipped = board.sensor_vectors_skipped
-        board.sensors_in(self.plant.measured(state.x).tolist())
-        if board.sensor_vectors_skipped > skipped or board.sensors_entered_s > t_next:
+        board.sensors_in(self.plant.measured(x).tolist())
+        if board.sensor_vectors_skipped > skipped or board.sensors_entered_s > k * self.cfg.sub_s:
             rec.sensors_late += 1
 
     def _add_releases(self, rec: SimUnoRun, t_s: float, n_new: int) -> None:
@@ -303,6 +337,8 @@ class _PlantState:
     u: np.ndarray
     t_s: float = 0.0
     flying: bool = False
+    early_tick: int = -1  # the tick the last early sensor vector was for, and its state
+    early_x: np.ndarray | None = None
 
 
 class _DownlinkWatch:
