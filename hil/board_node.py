@@ -184,6 +184,15 @@ class BoardNode:
                 best = t if best is None else min(best, t)
         return best
 
+    @property
+    def radio_uart(self) -> str:
+        """The UART the radio module is on (``"0"`` on the Uno, ``"1"`` on the Mega)."""
+        return self._radio_uart
+
+    def line_free_s(self, uart: str) -> float:
+        """Instant the bytes queued so far on ``uart`` will all have entered the board."""
+        return self._line_free_s.get(uart, self.time_s)
+
     def pending_actuators(self) -> tuple[float, ...] | None:
         """Actuator values of the report under way: all its ACTUATORS frames arrived, its
         STATUS frame (which :meth:`advance` waits for) not yet; None otherwise.

@@ -22,14 +22,16 @@ tick instant when the tick comes, unless the shared line was too busy (counted:
 at ``x0`` until the board leaves its safe state, as with the host build.
 
 What the board does not report: its receiver's cycle number and scheduled release instant
-``R_c`` (the STATUS frame carries the low byte of the release count only). The first released
-cycle is the first command frame's, which the loop decodes from the radio bytes it hands on
-(``wnc_rx.h``: the receiver locks on its first frame and releases every cycle from there on,
-held ones too); each later release is as many cycles after the previous one as the time
-between them holds (the transmitter numbers its cycles by time, and a resynchronization
-re-locks to that numbering): exact while the command delay changes by less than half a cycle
-from one release to the next. ``R_c`` is left NaN (the actual release, the first board tick at
-or after ``R_c``, is the tick instant).
+``R_c`` (the STATUS frame carries the low byte of the release count only). The cycles come
+from a shadow of the board's receiver: the same C receiver (:class:`ground.protocol.core.
+Receiver`, the node description's command link) on the host, fed the same radio bytes at the
+instant their last byte has entered the board and ticked at the board's tick instants, so it
+locks, releases and resynchronizes on the same frames; the board's n-th release gets the
+shadow's n-th cycle (:func:`number_releases`). Neither counting releases from the first frame
+nor dividing the time between releases by the cycle survives a resynchronization that moves
+the lock by whole cycles (a stall of ~0.1 s does). The board's own ``R_c`` is left NaN (its
+frame stamps are its main loop's, not the shadow's): the actual release, the first board tick
+at or after ``R_c``, is the tick instant.
 
 The Uno image has no signing code (issue 12): a signed command frame is dropped by its decoder.
 The loop checks the radio bytes for MAVLink 2 signed frames of the command link and stops with
@@ -49,21 +51,23 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from emulator.node.realtime import PlantModel, PlantSideRun, RealtimePlantSide
+from ground.node.ground_node import link_configs
 from ground.node.interface import NodeOutput
-from ground.protocol.core import Decoder
+from ground.protocol.core import Decoder, Receiver
 from ground.protocol.node_config import NodeConfig
 from hil.avr_board import BoardCrashError
 from hil.bench_link import StreamSplitter
 from hil.board_node import BoardNode, firmware_elf
 from hil.realtime import realtime_section
 
-__all__ = ["SIGNED_STOP", "SimUnoPlantSide", "SimUnoRun"]
+__all__ = ["SIGNED_STOP", "SimUnoPlantSide", "SimUnoRun", "number_releases", "sim_uno_record"]
 
 #: :attr:`PlantSideRun.stop` when the radio carries signed commands the Uno cannot verify.
 SIGNED_STOP = "signed commands"
 _READ_CHUNK = 4096
 _MAVLINK2_INCOMPAT_SIGNED = 0x01
 _EPS_S = 1e-9
+_TICK_WRAP = 1 << 32
 
 
 @dataclass
@@ -156,6 +160,9 @@ class SimUnoPlantSide(RealtimePlantSide):
             )
         #: the simulated board (its time starts when :meth:`run` starts the loop)
         self.board = BoardNode(cfg, "uno", self.elf)
+        # The board's command receiver, once more on the host (module docstring).
+        self._shadow = Receiver(link_configs(cfg)[1], round(cfg.guard_s * cfg.tick_hz))
+        self._shadow_cycles: list[int] = []
 
     def run(self, duration_s: float | None) -> SimUnoRun:
         """Run until ``duration_s`` (None: until interrupted), the port closes, the firmware
@@ -178,6 +185,7 @@ class SimUnoPlantSide(RealtimePlantSide):
         with realtime_section():
             self._run_board(rec, board, duration_s)
         rec.sensors_skipped = board.sensor_vectors_skipped
+        rec.releases = number_releases(rec.releases, self._shadow_cycles)
         return rec
 
     def _run_board(self, rec: SimUnoRun, board: BoardNode, duration_s: float | None) -> None:
@@ -217,6 +225,9 @@ class SimUnoPlantSide(RealtimePlantSide):
                     return
                 try:
                     board.radio_in(data)
+                    # the shadow receiver takes them when their last byte is in the board
+                    t_in = board.line_free_s(board.radio_uart)
+                    self._shadow.push_bytes(round(t_in * self.cfg.tick_hz) % _TICK_WRAP, data)
                 except ValueError:
                     rec.rx_overflow_bytes += len(data)  # as a UART overrun: the bytes are lost
         except KeyboardInterrupt:
@@ -243,6 +254,9 @@ class SimUnoPlantSide(RealtimePlantSide):
         k_first = math.floor(t_before / sub_s + _EPS_S) + 1
         for k in range(k_first, math.floor(now / sub_s + _EPS_S) + 1):
             rec.tick_passed_late_s.append(done - k * sub_s)
+            released = self._shadow.tick(round(k * sub_s * self.cfg.tick_hz) % _TICK_WRAP)
+            if released is not None:
+                self._shadow_cycles.append(released.cycle)
         # The uplink frame leaves after the tick's work; the transmitter sampled at the tick.
         self._write_frames(rec, [(math.floor(t / sub_s + _EPS_S) * sub_s, f) for t, f in out.radio])
         if out.actuators:
@@ -260,9 +274,9 @@ class SimUnoPlantSide(RealtimePlantSide):
         incomplete = status.incomplete if status is not None else 0
         last = rec.released[-1] if rec.released else 0
         for (t_a, vals), released in zip(out.actuators, board.released_at_reports, strict=True):
-            if released > last:
-                self._add_releases(rec, t_a, released - last)
-                last = released
+            for n in range(last + 1, released + 1):  # cycles numbered after the run
+                rec.releases.append((t_a, n, math.nan))
+            last = max(last, released)
             if t_a > state.t_s + _EPS_S and state.flying:  # reports lost: the last values held
                 state.x = self._rk4(state.x, state.u, round((t_a - state.t_s) / self.dt_s))
             state.t_s = t_a
@@ -314,20 +328,6 @@ class SimUnoPlantSide(RealtimePlantSide):
         if board.sensor_vectors_skipped > skipped or board.sensors_entered_s > k * self.cfg.sub_s:
             rec.sensors_late += 1
 
-    def _add_releases(self, rec: SimUnoRun, t_s: float, n_new: int) -> None:
-        """Record ``n_new`` releases reported at ``t_s``, numbering their cycles (module
-        docstring): the first is the first command frame's cycle; the last of a batch is as
-        many cycles after the previous release as the time between them holds (at least one
-        per release), the others of the batch just before it."""
-        cycle_s = self.cfg.downlink_cycle_s()
-        if rec.releases:
-            t_prev, c_prev = rec.releases[-1][0], int(rec.releases[-1][1])
-            c_last = c_prev + max(n_new, round((t_s - t_prev) / cycle_s))
-        else:
-            c_last = (rec.first_cycle or 0) + n_new - 1
-        for c in range(c_last - n_new + 1, c_last + 1):
-            rec.releases.append((t_s, c, math.nan))
-
 
 @dataclass
 class _PlantState:
@@ -363,6 +363,39 @@ class _DownlinkWatch:
                     if fr.link_id == self._link_id:
                         rec.first_cycle = fr.cycle
                         break
+
+
+def number_releases(
+    releases: list[tuple[float, int, float]], shadow_cycles: list[int]
+) -> list[tuple[float, int, float]]:
+    """Cycle numbers of the board's releases from those of its shadow receiver, by order.
+
+    Parameters
+    ----------
+    releases : list of (float, int, float)
+        ``(tick instant, n, R_c)`` of the board's n-th release (n from 1).
+    shadow_cycles : list of int
+        Cycle of each release of the shadow receiver, in order.
+
+    Returns
+    -------
+    list of (float, int, float)
+        ``(tick instant, cycle, R_c)``; a release the shadow has not made (it stopped a tick
+        earlier) follows the one before it.
+
+    Examples
+    --------
+    >>> number_releases([(0.1, 1, 0.0), (0.13, 2, 0.0), (0.16, 3, 0.0)], [7, 8])
+    [(0.1, 7, 0.0), (0.13, 8, 0.0), (0.16, 9, 0.0)]
+    """
+    out: list[tuple[float, int, float]] = []
+    for t, n, r_c in releases:
+        if 0 < n <= len(shadow_cycles):
+            cycle = shadow_cycles[n - 1]
+        else:
+            cycle = out[-1][1] + 1 if out else n - 1
+        out.append((t, cycle, r_c))
+    return out
 
 
 def sim_uno_record(rec: SimUnoRun) -> dict[str, object]:

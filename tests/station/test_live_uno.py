@@ -15,6 +15,7 @@ Plus what needs no station: a station that signs its commands is refused in one 
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -119,25 +120,12 @@ def test_bad_board_is_an_input_error() -> None:
     assert r.stderr.strip() == "error: --board must be one of host, uno-sim (got 'mega')"
 
 
-def test_release_cycles_follow_the_transmitters_time_numbering() -> None:
-    """Consecutive releases are one cycle apart; after a stall, a batch ends at the cycle the
-    elapsed time holds; the first is the first command frame's cycle (hil/live_uno.py)."""
-    from ground.protocol.node_config import load_node_config
-    from hil.live_uno import SimUnoPlantSide, SimUnoRun
-    from plants.registry import get_plant
+def test_release_cycles_come_from_the_shadow_receiver() -> None:
+    """The board's n-th release gets the shadow receiver's n-th cycle, a resynchronization's
+    jump included; one the shadow has not made follows the one before (hil/live_uno.py)."""
+    from hil.live_uno import number_releases
 
-    cfg = load_node_config("quadrotor")
-    model = get_plant("quadrotor")
-    master, slave = os.openpty()
-    try:
-        side = SimUnoPlantSide(cfg, model, model.trim().x, cfg.sub_s, slave)
-        rec = SimUnoRun(first_cycle=5)
-        c_s = cfg.downlink_cycle_s()
-        side._add_releases(rec, 1.0, 1)
-        side._add_releases(rec, 1.0 + c_s + 0.004, 1)  # the next cycle, a tick late
-        side._add_releases(rec, 1.0 + 4 * c_s, 1)  # a resync skipped two cycles
-        side._add_releases(rec, 1.0 + 13 * c_s, 3)  # a 0.27 s stall: three at once
-    finally:
-        os.close(master)
-        os.close(slave)
-    assert [int(c) for _, c, _ in rec.releases] == [5, 6, 9, 16, 17, 18]
+    board = [(0.1, 1, math.nan), (0.13, 2, math.nan), (0.25, 3, math.nan), (0.28, 4, math.nan)]
+    shadow = [5, 6, 10]  # a re-lock after a stall skipped cycles 7-9
+    assert [c for _, c, _ in number_releases(board, shadow)] == [5, 6, 10, 11]
+    assert [t for t, _, _ in number_releases(board, shadow)] == [0.1, 0.13, 0.25, 0.28]
