@@ -162,7 +162,7 @@ class SimUnoPlantSide(RealtimePlantSide):
         self.board = BoardNode(cfg, "uno", self.elf)
         # The board's command receiver, once more on the host (module docstring).
         self._shadow = Receiver(link_configs(cfg)[1], round(cfg.guard_s * cfg.tick_hz))
-        self._shadow_cycles: list[int] = []
+        self._shadow_cycles: list[tuple[float, int]] = []
 
     def run(self, duration_s: float | None) -> SimUnoRun:
         """Run until ``duration_s`` (None: until interrupted), the port closes, the firmware
@@ -185,7 +185,7 @@ class SimUnoPlantSide(RealtimePlantSide):
         with realtime_section():
             self._run_board(rec, board, duration_s)
         rec.sensors_skipped = board.sensor_vectors_skipped
-        rec.releases = number_releases(rec.releases, self._shadow_cycles)
+        rec.releases = number_releases(rec.releases, self._shadow_cycles, self.cfg.sub_s)
         return rec
 
     def _run_board(self, rec: SimUnoRun, board: BoardNode, duration_s: float | None) -> None:
@@ -256,7 +256,7 @@ class SimUnoPlantSide(RealtimePlantSide):
             rec.tick_passed_late_s.append(done - k * sub_s)
             released = self._shadow.tick(round(k * sub_s * self.cfg.tick_hz) % _TICK_WRAP)
             if released is not None:
-                self._shadow_cycles.append(released.cycle)
+                self._shadow_cycles.append((k * sub_s, released.cycle))
         # The uplink frame leaves after the tick's work; the transmitter sampled at the tick.
         self._write_frames(rec, [(math.floor(t / sub_s + _EPS_S) * sub_s, f) for t, f in out.radio])
         if out.actuators:
@@ -366,32 +366,41 @@ class _DownlinkWatch:
 
 
 def number_releases(
-    releases: list[tuple[float, int, float]], shadow_cycles: list[int]
+    releases: list[tuple[float, int, float]],
+    shadow: list[tuple[float, int]],
+    tick_s: float,
 ) -> list[tuple[float, int, float]]:
-    """Cycle numbers of the board's releases from those of its shadow receiver, by order.
+    """Cycle numbers of the board's releases from its shadow receiver's, matched by instant.
 
     Parameters
     ----------
     releases : list of (float, int, float)
-        ``(tick instant, n, R_c)`` of the board's n-th release (n from 1).
-    shadow_cycles : list of int
-        Cycle of each release of the shadow receiver, in order.
+        ``(tick instant, n, R_c)`` of the board's n-th release, in order.
+    shadow : list of (float, int)
+        ``(tick instant, cycle)`` of each release of the shadow receiver, in order.
+    tick_s : float
+        Node tick ``T_s / r_p``: a shadow release matches within two ticks (the two stamp the
+        same frames up to the board's main-loop latency, well below a tick).
 
     Returns
     -------
     list of (float, int, float)
-        ``(tick instant, cycle, R_c)``; a release the shadow has not made (it stopped a tick
-        earlier) follows the one before it.
+        ``(tick instant, cycle, R_c)``; a release without a match follows the one before it.
 
     Examples
     --------
-    >>> number_releases([(0.1, 1, 0.0), (0.13, 2, 0.0), (0.16, 3, 0.0)], [7, 8])
-    [(0.1, 7, 0.0), (0.13, 8, 0.0), (0.16, 9, 0.0)]
+    >>> board = [(0.100008, 1, 0.0), (0.130008, 2, 0.0), (0.160008, 3, 0.0)]
+    >>> number_releases(board, [(0.1, 7), (0.135, 8)], 0.005)
+    [(0.100008, 7, 0.0), (0.130008, 8, 0.0), (0.160008, 9, 0.0)]
     """
     out: list[tuple[float, int, float]] = []
+    j = 0
     for t, n, r_c in releases:
-        if 0 < n <= len(shadow_cycles):
-            cycle = shadow_cycles[n - 1]
+        while j < len(shadow) and shadow[j][0] < t - 2.0 * tick_s:
+            j += 1  # shadow releases the board did not make
+        if j < len(shadow) and shadow[j][0] <= t + 2.0 * tick_s:
+            cycle = shadow[j][1]
+            j += 1
         else:
             cycle = out[-1][1] + 1 if out else n - 1
         out.append((t, cycle, r_c))

@@ -121,11 +121,14 @@ def test_bad_board_is_an_input_error() -> None:
 
 
 def test_release_cycles_come_from_the_shadow_receiver() -> None:
-    """The board's n-th release gets the shadow receiver's n-th cycle, a resynchronization's
-    jump included; one the shadow has not made follows the one before (hil/live_uno.py)."""
+    """Each board release gets the cycle of the shadow receiver's release at the same tick (a
+    resynchronization's jump included); shadow releases the board did not make are skipped; a
+    release without a match follows the one before (hil/live_uno.py)."""
     from hil.live_uno import number_releases
 
     board = [(0.1, 1, math.nan), (0.13, 2, math.nan), (0.25, 3, math.nan), (0.28, 4, math.nan)]
-    shadow = [5, 6, 10]  # a re-lock after a stall skipped cycles 7-9
-    assert [c for _, c, _ in number_releases(board, shadow)] == [5, 6, 10, 11]
-    assert [t for t, _, _ in number_releases(board, shadow)] == [0.1, 0.13, 0.25, 0.28]
+    # the shadow released one more cycle (0.19 s) and re-locked two cycles on at 0.25 s
+    shadow = [(0.1, 5), (0.135, 6), (0.19, 7), (0.25, 10)]
+    numbered = number_releases(board, shadow, 0.005)
+    assert [c for _, c, _ in numbered] == [5, 6, 10, 11]
+    assert [t for t, _, _ in numbered] == [0.1, 0.13, 0.25, 0.28]
