@@ -26,15 +26,17 @@ What the board does not report: its receiver's cycle number and scheduled releas
 from a shadow of the board's receiver: the same C receiver (:class:`ground.protocol.core.
 Receiver`, the node description's command link) on the host, fed the same radio bytes at the
 instant their last byte has entered the board and ticked at the board's tick instants, so it
-locks, releases and resynchronizes on the same frames; the board's n-th release gets the
-shadow's n-th cycle (:func:`number_releases`). Neither counting releases from the first frame
-nor dividing the time between releases by the cycle survives a resynchronization that moves
-the lock by whole cycles (a stall of ~0.1 s does). The board's own ``R_c`` is left NaN (its
+locks, releases and resynchronizes on the same frames; each board release gets the cycle of
+the shadow's release at the same tick (:func:`number_releases`; across a link loss the two
+may release different counts, their stamps differing by the board's main-loop latency).
+Neither counting releases from the first frame nor dividing the time between releases by the
+cycle survives a resynchronization that moves the lock by whole cycles (a stall of ~0.1 s
+does). The board's own ``R_c`` is left NaN (its
 frame stamps are its main loop's, not the shadow's): the actual release, the first board tick
 at or after ``R_c``, is the tick instant.
 
 The Uno image has no signing code (issue 12): a signed command frame is dropped by its decoder.
-The loop checks the radio bytes for MAVLink 2 signed frames of the command link and stops with
+The loop checks the radio bytes for MAVLink 2 signed WNC frames (valid CRC) and stops with
 :attr:`PlantSideRun.stop` = ``"signed commands"`` rather than let every command vanish.
 """
 
@@ -176,9 +178,8 @@ class SimUnoPlantSide(RealtimePlantSide):
         Returns
         -------
         SimUnoRun
-            Everything up to the end; :meth:`plant_side_record` adds its arrays to
-            :func:`~emulator.node.realtime.plant_record`'s.
-
+            Everything up to the end (:func:`~emulator.node.realtime.plant_record` makes its
+            arrays, :func:`sim_uno_record` the figures only this plant side has).
         """
         board = self.board
         rec = SimUnoRun()
