@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ground.node.interface import NodeOutput
-from ground.protocol.node_config import NodeConfig
+from ground.protocol.node_config import BENCH_STATUS_ID, NodeConfig
 from hil.avr_board import AvrBoard
 from hil.bench_link import BenchCodec, StreamSplitter, unwrap_count
 from hil.flash import BOARDS
@@ -72,6 +72,8 @@ class BoardNode:
         self._identity = {"board": board, "mcu": spec.mcu, "image": str(self.image)}
         self.board = AvrBoard(self.image, spec.mcu, spec.f_cpu_hz)
         self._bench = BenchCodec(cfg)
+        # bytes of the STATUS frame on the UART (bench_link.frame: 5 + dlc)
+        self._status_len = 5 + self._bench.db.get_message_by_frame_id(BENCH_STATUS_ID).length
         self._radio_uart = "0" if board == "uno" else "1"
         self._bench_uart = "0"
         self._split = {u: StreamSplitter() for u in {self._radio_uart, self._bench_uart}}
@@ -89,6 +91,9 @@ class BoardNode:
         self._released = 0  # the board's release counter, unwrapped from its STATUS frames
         self.sensor_vectors_skipped = 0
         """Sensor vectors not sent because the previous one was still entering the board."""
+        self.released_at_reports: list[int] = []
+        """The release count at each actuator record of the last :meth:`advance` (its STATUS
+        frame's), so that a caller knows the tick of each release after a batch of ticks."""
 
     def counters(self) -> dict[str, object]:
         """What a run records about the plant-side node: the board and the image it ran.
@@ -180,6 +185,55 @@ class BoardNode:
             return
         self._sensors_in_s = self._queue(self._bench_uart, self._bench.sensor_frames(values))
 
+    def next_output_s(self) -> float | None:
+        """When the board's next frame will be complete, if one is on its way, else None.
+
+        A frame begun on a UART completes after its missing bytes at the UART's byte time; after
+        the ACTUATORS frames of a tick its STATUS frame follows at once. A real-time caller
+        (:mod:`hil.live_uno`) wakes then, so that it forwards frames as they complete.
+
+        Returns
+        -------
+        float or None
+            Timeline instant, s (at the earliest :attr:`time_s` plus one byte time).
+        """
+        best: float | None = None
+        for uart, splitter in self._split.items():
+            missing = splitter.missing()
+            if missing == 0 and uart == self._bench_uart and self._pending_act:
+                missing = self._status_len
+            if missing:
+                t = self.time_s + missing * self._byte_s[uart]
+                best = t if best is None else min(best, t)
+        return best
+
+    @property
+    def radio_uart(self) -> str:
+        """The UART the radio module is on (``"0"`` on the Uno, ``"1"`` on the Mega)."""
+        return self._radio_uart
+
+    def line_free_s(self, uart: str) -> float:
+        """Instant the bytes queued so far on ``uart`` will all have entered the board."""
+        return self._line_free_s.get(uart, self.time_s)
+
+    def pending_actuators(self) -> tuple[float, ...] | None:
+        """Actuator values of the report under way: all its ACTUATORS frames arrived, its
+        STATUS frame (which :meth:`advance` waits for) not yet; None otherwise.
+
+        Returns
+        -------
+        tuple of float or None
+            One value per command, the node config's order.
+        """
+        if len(self._pending_act) != len(self._cmd_names):
+            return None
+        return tuple(self._pending_act[n] for n in self._cmd_names)
+
+    @property
+    def sensors_entered_s(self) -> float:
+        """Instant the last sensor vector sent has entered (or will have entered) the board."""
+        return self._sensors_in_s
+
     def released(self) -> int:
         """Command vectors the board's receiver has released, as of its latest STATUS frame.
 
@@ -204,6 +258,7 @@ class BoardNode:
         """
         self.board.run_until(t_s - self._t0)
         out = NodeOutput()
+        self.released_at_reports = []
         f = self.board.freq_hz
         for uart, splitter in self._split.items():
             data, cycles = self.board.uart_recv(uart)
@@ -236,6 +291,7 @@ class BoardNode:
             self._released = unwrap_count(self._released, released_lsb)
             t_values = self._t0 + self._unwrap(tick) / self.cfg.tick_hz
             if len(self._pending_act) == len(self._cmd_names):
+                self.released_at_reports.append(self._released)
                 out.actuators.append(
                     (t_values, tuple(self._pending_act[n] for n in self._cmd_names))
                 )

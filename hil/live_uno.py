@@ -1,0 +1,432 @@
+"""The plant side in real time on the simulated Uno (``wnc node emulate PLANT --board uno-sim``).
+
+The Uno's HIL image (``build/firmware/uno-<plant>-hil.elf``) runs on simavr
+(:class:`hil.board_node.BoardNode`, the lockstep board of the co-simulation) paced to the host's
+monotonic clock: the loop wakes on a grid of ``slice_s`` that contains every node tick
+``k T_s/r_p`` and on every radio byte, and runs the simulated MCU up to the present instant,
+so the board's time trails the host's by the run's own cost (reported per tick as lateness).
+
+The Uno has one UART for the radio and the bench link (``firmware/app``'s demultiplexer splits
+them): what the board transmits is split (:class:`hil.bench_link.StreamSplitter`, inside
+``BoardNode``) into radio frames, written to the radio port at once, and the bench report
+(ACTUATORS, STATUS), which drives the plant model; radio bytes read from the port enter the
+board's UART at the instant they were read, and the sensor values go in as bench SENSORS frames
+on the same line, as on the bench.
+
+Plant timing: the actuator values of tick ``k`` (its report arrives ≈ 3 ms after the tick, the
+uplink frame going first) are held from ``t_k`` on (RK4, step ``dt_s``, as
+:class:`emulator.node.realtime.RealtimePlantSide`); as soon as they are known, the plant state
+at the next tick ``ψ(x(t_{k+1}))`` goes into the UART, so that the board holds the values of its
+tick instant when the tick comes, unless the shared line was too busy (counted:
+``sensors_late``; the firmware samples only at a cycle start, ``wnc_main.c``). The plant stands
+at ``x0`` until the board leaves its safe state, as with the host build.
+
+What the board does not report: its receiver's cycle number and scheduled release instant
+``R_c`` (the STATUS frame carries the low byte of the release count only). The cycles come
+from a shadow of the board's receiver: the same C receiver (:class:`ground.protocol.core.
+Receiver`, the node description's command link) on the host, fed the same radio bytes at the
+instant their last byte has entered the board and ticked at the board's tick instants, so it
+locks, releases and resynchronizes on the same frames; each board release gets the cycle of
+the shadow's release at the same tick (:func:`number_releases`; across a link loss the two
+may release different counts, their stamps differing by the board's main-loop latency).
+Neither counting releases from the first frame nor dividing the time between releases by the
+cycle survives a resynchronization that moves the lock by whole cycles (a stall of ~0.1 s
+does). The board's own ``R_c`` is left NaN (its
+frame stamps are its main loop's, not the shadow's): the actual release, the first board tick
+at or after ``R_c``, is the tick instant.
+
+The Uno image has no signing code (issue 12): a signed command frame is dropped by its decoder.
+The loop checks the radio bytes for MAVLink 2 signed WNC frames (valid CRC) and stops with
+:attr:`PlantSideRun.stop` = ``"signed commands"`` rather than let every command vanish.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from emulator.node.realtime import PlantModel, PlantSideRun, RealtimePlantSide
+from ground.node.ground_node import link_configs
+from ground.node.interface import NodeOutput
+from ground.protocol.core import Decoder, Receiver
+from ground.protocol.node_config import NodeConfig
+from hil.avr_board import BoardCrashError
+from hil.bench_link import StreamSplitter
+from hil.board_node import BoardNode, firmware_elf
+from hil.realtime import realtime_section
+
+__all__ = ["SIGNED_STOP", "SimUnoPlantSide", "SimUnoRun", "number_releases", "sim_uno_record"]
+
+#: :attr:`PlantSideRun.stop` when the radio carries signed commands the Uno cannot verify.
+SIGNED_STOP = "signed commands"
+_READ_CHUNK = 4096
+_MAVLINK2_INCOMPAT_SIGNED = 0x01
+_EPS_S = 1e-9
+_TICK_WRAP = 1 << 32
+
+
+@dataclass
+class SimUnoRun(PlantSideRun):
+    """A plant-side run on the simulated Uno: :class:`PlantSideRun` and the board's extras.
+
+    Attributes
+    ----------
+    sensors_late : int
+        Sensor vectors whose last byte entered the board after the tick they were meant for
+        (that tick used the previous vector).
+    sensors_skipped : int
+        Sensor vectors not sent because the previous one was still entering the board.
+    rx_overflow_bytes : int
+        Radio bytes the simulated UART's input queue refused (a flood faster than the line).
+    signed_frames : int
+        MAVLink 2 signed frames of the command link seen on the radio.
+    first_cycle : int or None
+        Cycle of the first command frame handed to the board (None: none arrived).
+    slices : int
+        Runs of the simulated MCU.
+    tick_passed_late_s : list of float
+        Per board tick ``k`` (index ``k - 1``): how long after ``k T_s/r_p`` the run that
+        passed it ended (the tick's lateness, to the resolution of one run).
+    """
+
+    sensors_late: int = 0
+    sensors_skipped: int = 0
+    rx_overflow_bytes: int = 0
+    signed_frames: int = 0
+    first_cycle: int | None = None
+    slices: int = 0
+    tick_passed_late_s: list[float] = field(default_factory=list)
+
+
+class SimUnoPlantSide(RealtimePlantSide):
+    """Plant model + the Uno's HIL image on simavr on a radio port, in real time.
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        Node description the image was built from.
+    plant : PlantModel
+        The plant integrated between ticks.
+    x0 : array_like
+        Initial state (the stand).
+    dt_s : float
+        Plant step; must divide ``T_s / r_p``.
+    fd : int
+        Non-blocking file descriptor of the radio port.
+    elf : pathlib.Path, optional
+        Image (default ``build/firmware/uno-<plant>-hil.elf``).
+    xi : array_like, optional
+        Constant disturbance (default zeros).
+    slice_s : float
+        Longest run of the MCU between two looks at the port; must divide ``T_s / r_p``.
+    clock : callable
+        Monotonic clock, s.
+
+    Raises
+    ------
+    ValueError
+        If ``dt_s`` or ``slice_s`` does not divide the node tick.
+    FileNotFoundError
+        If the image or the simavr harness is missing (``make build``).
+    """
+
+    def __init__(
+        self,
+        cfg: NodeConfig,
+        plant: PlantModel,
+        x0: ArrayLike,
+        dt_s: float,
+        fd: int,
+        elf: Path | None = None,
+        xi: ArrayLike | None = None,
+        slice_s: float = 1e-3,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        super().__init__(cfg, plant, x0, dt_s, fd, xi, clock)
+        per_tick = cfg.sub_s / slice_s if slice_s > 0 else math.inf
+        n_per_tick = round(per_tick) if math.isfinite(per_tick) else 0
+        if n_per_tick < 1 or abs(per_tick - n_per_tick) > 1e-6:
+            raise ValueError(f"slice {slice_s} s must divide the node tick {cfg.sub_s} s")
+        self.slice_s = cfg.sub_s / n_per_tick
+        self.elf = elf if elf is not None else firmware_elf("uno", cfg.plant)
+        if not self.elf.exists():
+            raise FileNotFoundError(
+                f"the Uno image {self.elf} is missing; build it with `make firmware-app`"
+            )
+        #: the simulated board (its time starts when :meth:`run` starts the loop)
+        self.board = BoardNode(cfg, "uno", self.elf)
+        # The board's command receiver, once more on the host (module docstring).
+        self._shadow = Receiver(link_configs(cfg)[1], round(cfg.guard_s * cfg.tick_hz))
+        self._shadow_cycles: list[tuple[float, int]] = []
+
+    def run(self, duration_s: float | None) -> SimUnoRun:
+        """Run until ``duration_s`` (None: until interrupted), the port closes, the firmware
+        crashes or signed commands arrive.
+
+        Parameters
+        ----------
+        duration_s : float or None
+            Run time, s.
+
+        Returns
+        -------
+        SimUnoRun
+            Everything up to the end (:func:`~emulator.node.realtime.plant_record` makes its
+            arrays, :func:`sim_uno_record` the figures only this plant side has).
+        """
+        board = self.board
+        rec = SimUnoRun()
+        with realtime_section():
+            self._run_board(rec, board, duration_s)
+        rec.sensors_skipped = board.sensor_vectors_skipped
+        rec.releases = number_releases(rec.releases, self._shadow_cycles, self.cfg.sub_s)
+        return rec
+
+    def _run_board(self, rec: SimUnoRun, board: BoardNode, duration_s: float | None) -> None:
+        fd, clock, slice_s = self._fd, self._clock, self.slice_s
+        state = _PlantState(self.x0.copy(), np.asarray([c.safe for c in self.cfg.commands]))
+        board.sensors_in(self.plant.measured(state.x).tolist())
+        down = _DownlinkWatch(self.cfg.downlink_id)
+        t0 = clock()
+        rec.t0_monotonic_s = t0
+        try:
+            while True:
+                now = clock() - t0
+                if duration_s is not None and now >= duration_s:
+                    rec.stop = "duration"
+                    return
+                # wake on the slice grid, which holds every tick instant, and when the frame
+                # the board is sending completes (forwarded, or applied to the plant, at once)
+                wake = (math.floor(now / slice_s + _EPS_S) + 1) * slice_s
+                t_out = board.next_output_s()
+                if t_out is not None and t_out < wake:
+                    wake = t_out
+                wait = max(wake - now, 0.0)
+                ready, _, _ = select.select([fd], [], [], wait)
+                self._run_to(rec, board, state, clock() - t0, clock, t0)
+                if not ready:
+                    continue
+                data = self._read()
+                if data is None:
+                    rec.stop = "radio port closed"
+                    return
+                if not data:
+                    continue
+                rec.bytes_in += len(data)
+                down.push(data, rec)
+                if rec.signed_frames:
+                    rec.stop = SIGNED_STOP
+                    return
+                try:
+                    board.radio_in(data)
+                    # the shadow receiver takes them when their last byte is in the board
+                    t_in = board.line_free_s(board.radio_uart)
+                    self._shadow.push_bytes(round(t_in * self.cfg.tick_hz) % _TICK_WRAP, data)
+                except ValueError:
+                    rec.rx_overflow_bytes += len(data)  # as a UART overrun: the bytes are lost
+        except KeyboardInterrupt:
+            rec.stop = "interrupted"
+        except BoardCrashError as exc:
+            rec.stop = f"firmware crashed ({exc})"
+
+    def _run_to(
+        self,
+        rec: SimUnoRun,
+        board: BoardNode,
+        state: _PlantState,
+        now: float,
+        clock: Callable[[], float],
+        t0: float,
+    ) -> None:
+        """Run the board to ``now``; forward its frames, apply its reports to the plant."""
+        t_before = board.time_s
+        out = board.advance(now)
+        done = clock() - t0
+        rec.slices += 1
+        sub_s = self.cfg.sub_s
+        # ticks the board passed in this run: it executed them by `done` at the latest
+        k_first = math.floor(t_before / sub_s + _EPS_S) + 1
+        for k in range(k_first, math.floor(now / sub_s + _EPS_S) + 1):
+            rec.tick_passed_late_s.append(done - k * sub_s)
+            released = self._shadow.tick(round(k * sub_s * self.cfg.tick_hz) % _TICK_WRAP)
+            if released is not None:
+                self._shadow_cycles.append((k * sub_s, released.cycle))
+        # The uplink frame leaves after the tick's work; the transmitter sampled at the tick.
+        self._write_frames(rec, [(math.floor(t / sub_s + _EPS_S) * sub_s, f) for t, f in out.radio])
+        if out.actuators:
+            self._apply_reports(rec, board, state, out, done)
+        self._send_early(rec, board, state)
+
+    def _apply_reports(
+        self, rec: SimUnoRun, board: BoardNode, state: _PlantState, out: NodeOutput, done: float
+    ) -> None:
+        """Record the ticks whose report completed, integrate the plant over them and send the
+        next tick's sensor values (unless :meth:`_send_early` sent the same already)."""
+        sub_s = self.cfg.sub_s
+        status = out.status
+        safe = bool(status.safe) if status is not None else True
+        incomplete = status.incomplete if status is not None else 0
+        last = rec.released[-1] if rec.released else 0
+        for (t_a, vals), released in zip(out.actuators, board.released_at_reports, strict=True):
+            for n in range(last + 1, released + 1):  # cycles numbered after the run
+                rec.releases.append((t_a, n, math.nan))
+            last = max(last, released)
+            if t_a > state.t_s + _EPS_S and state.flying:  # reports lost: the last values held
+                state.x = self._rk4(state.x, state.u, round((t_a - state.t_s) / self.dt_s))
+            state.t_s = t_a
+            state.u = np.asarray(vals, dtype=float)
+            rec.t.append(t_a)
+            rec.x.append(state.x)
+            rec.u.append(vals)
+            rec.released.append(released)
+            rec.incomplete.append(incomplete)
+            rec.safe.append(safe)
+            k = round(t_a / sub_s)
+            passed = rec.tick_passed_late_s
+            rec.lateness_s.append(passed[k - 1] if 0 < k <= len(passed) else done - t_a)
+            if not state.flying and not safe:
+                state.flying = True
+                rec.t_release_s = t_a
+            if state.flying:
+                state.x = self._rk4(state.x, state.u, self._steps)
+                state.t_s = t_a + sub_s
+        # the state of the next tick goes to the board now, to be there when the tick comes
+        k_next = round(out.actuators[-1][0] / sub_s) + 1
+        early = state.early_x if state.early_tick == k_next else None
+        if early is None or not np.array_equal(early, state.x):
+            self._send_sensors(rec, board, state.x, k_next)
+
+    def _send_early(self, rec: SimUnoRun, board: BoardNode, state: _PlantState) -> None:
+        """Send the next tick's sensor values as soon as the ACTUATORS frames of the tick under
+        way are in, without waiting for its STATUS frame (13 bytes, 0.5 ms at 250 kbit/s): the
+        shared line then has more time to carry them before the next tick."""
+        vals = board.pending_actuators()
+        if vals is None:
+            return
+        sub_s = self.cfg.sub_s
+        k = math.floor(board.time_s / sub_s + _EPS_S)  # the tick whose report is under way
+        if state.early_tick == k + 1 or (state.flying and round(state.t_s / sub_s) != k):
+            return  # sent already, or a report is missing: the STATUS path decides
+        x = (
+            self._rk4(state.x, np.asarray(vals, dtype=float), self._steps)
+            if state.flying
+            else state.x
+        )
+        state.early_tick, state.early_x = k + 1, x
+        self._send_sensors(rec, board, x, k + 1)
+
+    def _send_sensors(self, rec: SimUnoRun, board: BoardNode, x: np.ndarray, k: int) -> None:
+        """Sensor values of the plant state ``x`` to the board, for its tick ``k``."""
+        skipped = board.sensor_vectors_skipped
+        board.sensors_in(self.plant.measured(x).tolist())
+        if board.sensor_vectors_skipped > skipped or board.sensors_entered_s > k * self.cfg.sub_s:
+            rec.sensors_late += 1
+
+
+@dataclass
+class _PlantState:
+    """The plant as the loop integrates it: state ``x`` at ``t_s``, actuators ``u`` held."""
+
+    x: np.ndarray
+    u: np.ndarray
+    t_s: float = 0.0
+    flying: bool = False
+    early_tick: int = -1  # the tick the last early sensor vector was for, and its state
+    early_x: np.ndarray | None = None
+
+
+class _DownlinkWatch:
+    """Looks at the radio bytes on their way to the board: the first command frame's cycle, and
+    signed frames (which the Uno image cannot verify)."""
+
+    def __init__(self, link_id: int) -> None:
+        self._split = StreamSplitter()
+        self._dec = Decoder()  # no key: a signed frame with a valid CRC counts as bad_signature
+        self._link_id = link_id
+
+    def push(self, data: bytes, rec: SimUnoRun) -> None:
+        for _, kind, _, frame in self._split.push(data):
+            if kind != "radio":
+                continue
+            if frame[2] & _MAVLINK2_INCOMPAT_SIGNED:
+                before = self._dec.counters["bad_signature"]
+                self._dec.push(frame)
+                rec.signed_frames += self._dec.counters["bad_signature"] - before
+            elif rec.first_cycle is None:
+                for fr in self._dec.push(frame):
+                    if fr.link_id == self._link_id:
+                        rec.first_cycle = fr.cycle
+                        break
+
+
+def number_releases(
+    releases: list[tuple[float, int, float]],
+    shadow: list[tuple[float, int]],
+    tick_s: float,
+) -> list[tuple[float, int, float]]:
+    """Cycle numbers of the board's releases from its shadow receiver's, matched by instant.
+
+    Parameters
+    ----------
+    releases : list of (float, int, float)
+        ``(tick instant, n, R_c)`` of the board's n-th release, in order.
+    shadow : list of (float, int)
+        ``(tick instant, cycle)`` of each release of the shadow receiver, in order.
+    tick_s : float
+        Node tick ``T_s / r_p``: a shadow release matches within two ticks (the two stamp the
+        same frames up to the board's main-loop latency, well below a tick).
+
+    Returns
+    -------
+    list of (float, int, float)
+        ``(tick instant, cycle, R_c)``; a release without a match follows the one before it.
+
+    Examples
+    --------
+    >>> board = [(0.100008, 1, 0.0), (0.130008, 2, 0.0), (0.160008, 3, 0.0)]
+    >>> number_releases(board, [(0.1, 7), (0.135, 8)], 0.005)
+    [(0.100008, 7, 0.0), (0.130008, 8, 0.0), (0.160008, 9, 0.0)]
+    """
+    out: list[tuple[float, int, float]] = []
+    j = 0
+    for t, n, r_c in releases:
+        while j < len(shadow) and shadow[j][0] < t - 2.0 * tick_s:
+            j += 1  # shadow releases the board did not make
+        if j < len(shadow) and shadow[j][0] <= t + 2.0 * tick_s:
+            cycle = shadow[j][1]
+            j += 1
+        else:
+            cycle = out[-1][1] + 1 if out else n - 1
+        out.append((t, cycle, r_c))
+    return out
+
+
+def sim_uno_record(rec: SimUnoRun) -> dict[str, object]:
+    """JSON-able figures of a simulated-Uno run for the plant side's summary.
+
+    Parameters
+    ----------
+    rec : SimUnoRun
+        The run.
+
+    Returns
+    -------
+    dict
+        ``sensors_late``, ``sensors_skipped``, ``rx_overflow_bytes``, ``signed_frames``,
+        ``first_cycle``, ``slices``.
+    """
+    return {
+        "sensors_late": rec.sensors_late,
+        "sensors_skipped": rec.sensors_skipped,
+        "rx_overflow_bytes": rec.rx_overflow_bytes,
+        "signed_frames": rec.signed_frames,
+        "first_cycle": rec.first_cycle,
+        "slices": rec.slices,
+    }
