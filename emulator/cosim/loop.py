@@ -172,7 +172,7 @@ def run_loop(
     scheme: bool = True,
     delayless: bool = False,
     zoh: bool = False,
-    node_factory: Callable[[NodeConfig, float], Any] | None = None,
+    node_factory: Callable[..., Any] | None = None,
     progress: Callable[[float], None] | None = None,
     estimator: Any | None = None,
     key: bytes | None = None,

@@ -113,7 +113,7 @@ CASES: list[tuple[str, int, str]] = [
     ("flash {uno_hex} --board nano --port /dev/null --dry-run", 2, "--board must be one of"),
     ("flash {uno_hex} --port /dev/null --baud -1 --dry-run", 2, "--baud must be an integer in"),
     ("flash {uno_hex} --dry-run", 2, "--port is required"),
-    ("flash {uno_hex} --board pic32mk --dry-run", 2, "writes 0x0-0x35fe, outside the PIC32MK"),
+    ("flash {uno_hex} --board pic32mk --dry-run", 2, "outside the PIC32MK1024MCM100's flash"),
     ("flash {pic32_hex} --board pic32mk", 2, "write a PIC32 image with a PIC32 programmer"),
     ("flash {pic32_hex} --board uno --port /dev/null --dry-run", 2, "does not fit this board"),
     # reproduce
