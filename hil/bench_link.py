@@ -240,10 +240,10 @@ class StreamSplitter:
         Examples
         --------
         >>> s = StreamSplitter()
-        >>> s.push(frame(0x123, b"\\x01\\x02")[:3])
+        >>> s.push(frame(0x123, b"\\x01\\x02")[:4])  # 0xA5, id, dlc 2: data and CRC to come
         []
         >>> s.missing()
-        4
+        3
         """
         buf = self._buf
         if not buf:

@@ -78,6 +78,11 @@ class SimUnoRun(PlantSideRun):
 
     Attributes
     ----------
+    t, x, u, released, incomplete, releases, safe, up_frames, lateness_s : list
+        As :class:`~emulator.node.realtime.PlantSideRun` (``releases``: the cycle numbered by
+        the shadow receiver, ``R_c`` NaN).
+    t_release_s, t0_monotonic_s, stop, bytes_in : float or None, float, str, int
+        As :class:`~emulator.node.realtime.PlantSideRun`.
     sensors_late : int
         Sensor vectors whose last byte entered the board after the tick they were meant for
         (that tick used the previous vector).
