@@ -73,7 +73,8 @@ def test_three_processes_with_the_simulated_uno(
         assert e2e["n"] > 40, link
         tau = a["formula"][key]
         assert tau <= e2e["min_s"] and e2e["max_s"] < tau + bounds[link], (link, e2e)
-        assert e2e["spread_s"] < TICK_S, (link, e2e)
+        # the actual release moves by a whole tick when R_c's sub-ms jitter crosses a tick
+        assert e2e["spread_s"] < bounds[link], (link, e2e)
 
 
 def test_signed_commands_are_refused(tmp_path: Path) -> None:
