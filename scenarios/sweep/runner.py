@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
+import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -139,6 +141,38 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
         cluster.close()
 
 
+_SHUTDOWN_LOGGERS = ("distributed", "tornado", "tornado.application", "asyncio")
+
+
+def _silence_shutdown_logs() -> None:
+    """Closing the connections mid-flight makes distributed and tornado log tracebacks of their
+    own (e.g. distributed.utils.sync's cancel callback); the user asked to stop and gets one
+    sentence from the caller."""
+    for name in _SHUTDOWN_LOGGERS:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def _quiet_on_sigint() -> Callable[[], None]:
+    """Silence the shutdown logs in the SIGINT handler itself, before the interrupt reaches
+    distributed's event loop (which logs from its own thread, racing an ``except`` clause).
+
+    Returns
+    -------
+    callable
+        Restores the previous handler (a no-op outside the main thread, where none is set).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum: int, frame: Any) -> None:
+        _silence_shutdown_logs()
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, handler)
+    return lambda: signal.signal(signal.SIGINT, previous)
+
+
 def run_sweep(
     out_dir: Path,
     spec: SweepSpec,
@@ -207,6 +241,7 @@ def run_sweep(
             submitted.append(fut)
         started = last_flush = time.perf_counter()
         pending = as_completed(submitted)
+        restore = _quiet_on_sigint()
         try:
             for fut in pending:
                 index, flat = futures[fut.key]
@@ -227,10 +262,7 @@ def run_sweep(
                     rate = (time.perf_counter() - started) / n
                     progress(run.skipped + n, total, rate * (len(todo) - n))
         except KeyboardInterrupt:
-            # Closing the connections mid-flight makes distributed and tornado log tracebacks
-            # of their own; the user asked to stop, and gets one sentence from the caller.
-            for name in ("distributed", "tornado", "asyncio"):
-                logging.getLogger(name).setLevel(logging.CRITICAL)
+            _silence_shutdown_logs()
             client.cancel(submitted)
             store.flush()
             raise
@@ -238,6 +270,8 @@ def run_sweep(
             client.cancel(submitted)
             store.flush()
             raise
+        finally:
+            restore()
         store.flush()
     run.wall_s = time.perf_counter() - t0
     return run
