@@ -149,7 +149,7 @@ def _run(
     k0 = int(np.searchsorted(res.t, steps[0].t_s - t_rel - 1e-9)) if steps else 0
     pair = StepPair(res.t[k0:], y[k0:], ref[k0:], np.zeros(2))
     c = costs(pair, float(bank.settings["mu"]))
-    cycle_s = cfg.slot_s * (len(cfg.commands) + 1)
+    cycle_s = cfg.downlink_cycle_s()  # groups counted
     sw = [s - 0.0 for s in sup.switch_times]  # timeline s (power-up at 0)
     on_boundary = all(abs(s / cycle_s - round(s / cycle_s)) < 1e-6 for s in sw)
     settled = [e.detail["rho_star"] for e in sup.events if e.kind in ("settled", "arrived")]

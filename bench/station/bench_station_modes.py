@@ -294,7 +294,7 @@ def main() -> int:
             "delay_up_late_max_s": max(lates) if lates else None,
         }
     if args.mode == "switching":
-        result["switching"] = _switching_summary(res, cfg.slot_s * (len(cfg.commands) + 1))
+        result["switching"] = _switching_summary(res, cfg.downlink_cycle_s())
     print(json.dumps(result, indent=1, allow_nan=False))
     return 0 if all(c == 0 for c in res["returncodes"].values()) else 1
 

@@ -175,7 +175,7 @@ class StationSwitching:
             start=inputs.name,
             bumpless_tau_s=float(switching_settings()["bumpless_tau"]),
         )
-        self._cycle_s = cfg.slot_s * (len(cfg.commands) + 1)  # command-link cycle
+        self._cycle_s = cfg.downlink_cycle_s()  # command-link cycle (groups counted)
         self._seen = 0
         trim_of(y_start)  # the planner's imports (plant registry) now, not at a request
 

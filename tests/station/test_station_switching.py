@@ -129,7 +129,7 @@ def test_trim_requests_on_the_bus() -> None:
     assert "switch_deferred" in kinds[:i_up] and i_up < i_sw
     sw_ev = evs[i_sw]
     assert (sw_ev["from"], sw_ev["to"], sw_ev["controller"]) == ("chi_1", "chi_2", "chi_2")
-    down_cycle_s = cfg.slot_s * (len(cfg.commands) + 1)
+    down_cycle_s = cfg.downlink_cycle_s()
     assert sw_ev["t_s"] == pytest.approx(sw_ev["cycle"] * down_cycle_s, abs=1e-9)
     for t in sw.sup.switch_times:  # the supervisor's own instants: command-cycle starts
         assert abs(t / down_cycle_s - round(t / down_cycle_s)) < 1e-9

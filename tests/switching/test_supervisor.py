@@ -123,7 +123,7 @@ def test_ground_node_hook_in_a_short_cosimulation(bank) -> None:
     zero = np.zeros(2)
     run_loop(Loop(), cfg, plant, x0, lambda t: zero, 1.0, cfg.sub_s, warmup_s=0.5,
              supervisor=sup)  # fmt: skip
-    cycle_s = cfg.slot_s * (len(cfg.commands) + 1)
+    cycle_s = cfg.downlink_cycle_s()  # groups counted
     # The step waits for the link (three complete vectors), then the switch follows t_s later
     # (ρ*_1 is outside the overlap after 0.3 s, so the supervisor re-plans instead: either way
     # every action is at a cycle start).
