@@ -18,13 +18,13 @@ bridge asks the driver for low-latency mode, and reports whether it got it
 
 from __future__ import annotations
 
-import errno
 import threading
 import time
 from collections import deque
 from typing import Any
 
 from ground.protocol.node_config import NodeConfig
+from ground.protocol.serial_port import open_error_message
 from hil.bench_link import BenchCodec, StreamSplitter
 from hil.flash import BOARDS
 from hil.realtime import HilLinkError, Item, RealtimeBoardNode, WallClock
@@ -40,25 +40,13 @@ _READ_POLL_S = 0.02
 _WRITE_TIMEOUT_S = 0.5
 
 
-def _open_message(port: str, exc: OSError) -> str:
-    code = exc.errno
-    if code == errno.ENOENT:
-        return (
-            f"serial port {port} not found: is the board plugged in? "
-            "(ls /dev/ttyUSB* /dev/ttyACM* lists the connected ones)"
-        )
-    if code in (errno.EACCES, errno.EPERM):
-        return (
-            f"no permission to open {port}: add your user to the 'dialout' group "
-            "(sudo usermod -aG dialout $USER, then log in again)"
-        )
-    if code == errno.EBUSY:
-        return f"serial port {port} is busy: close the program that has it open (serial monitor?)"
-    return f"cannot open serial port {port}: {exc}"
-
-
 def open_serial(port: str, baud: int) -> Any:
     """Open ``port`` at ``baud`` (8N1, no flow control) with plain-words errors.
+
+    Unlike :func:`ground.protocol.serial_port.open_serial_port` (non-blocking, for a select
+    loop) the board bridge reads from a thread with a timeout and accepts pyserial URLs
+    (``socket://``, ``rfc2217://``), so it opens through ``serial_for_url``; the error
+    sentences are the shared ones.
 
     Parameters
     ----------
@@ -84,7 +72,7 @@ def open_serial(port: str, baud: int) -> Any:
             port, baudrate=baud, timeout=_READ_POLL_S, write_timeout=_WRITE_TIMEOUT_S
         )
     except serial.SerialException as exc:
-        raise HilLinkError(_open_message(port, exc)) from None
+        raise HilLinkError(open_error_message(port, exc, "serial port ")) from None
     except ValueError as exc:
         raise HilLinkError(f"cannot use {port} at {baud} baud: {exc}") from None
     return ser
@@ -235,8 +223,8 @@ class SerialBoardNode(RealtimeBoardNode):
     >>> SerialBoardNode(load_node_config("quadrotor"), "/dev/nonexistent")
     Traceback (most recent call last):
     ...
-    hil.realtime.HilLinkError: serial port /dev/nonexistent not found: is the board plugged in? \
-(ls /dev/ttyUSB* /dev/ttyACM* lists the connected ones)
+    hil.realtime.HilLinkError: serial port /dev/nonexistent does not exist: is the board or radio \
+plugged in? (ls /dev/ttyUSB* /dev/ttyACM* lists the connected ones)
     """
 
     def __init__(

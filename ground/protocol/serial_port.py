@@ -7,14 +7,48 @@ because that is the one layer both may import (docs/architecture.md).
 
 from __future__ import annotations
 
+import errno
 import os
 from typing import Any
 
-__all__ = ["SerialPortError", "open_serial_port"]
+__all__ = ["SerialPortError", "open_error_message", "open_serial_port"]
 
 
 class SerialPortError(ValueError):
     """The port cannot be used; the message is one sentence naming the path."""
+
+
+def open_error_message(path: str, exc: OSError, label: str = "") -> str:
+    """One sentence for a failed open of a serial device, with what the user can do about it.
+
+    Parameters
+    ----------
+    path : str
+        Device path or pyserial URL that failed to open.
+    exc : OSError
+        The error (``serial.SerialException`` is one); its ``errno`` picks the advice.
+    label : str
+        Words before the path (``"radio port "``).
+
+    Returns
+    -------
+    str
+        The message, without a trailing newline.
+    """
+    code = exc.errno
+    if code == errno.ENOENT:
+        return (
+            f"{label}{path} does not exist: is the board or radio plugged in? "
+            "(ls /dev/ttyUSB* /dev/ttyACM* lists the connected ones)"
+        )
+    if code in (errno.EACCES, errno.EPERM):
+        return (
+            f"no permission to open {label}{path}: add your user to the 'dialout' group "
+            "(sudo usermod -aG dialout $USER, then log in again)"
+        )
+    if code == errno.EBUSY:
+        return f"{label}{path} is busy: close the program that has it open (serial monitor?)"
+    return f"cannot open {label}{path}: {exc.strerror or exc}"
 
 
 def open_serial_port(path: str, baud: int, label: str = "") -> Any:
@@ -42,12 +76,10 @@ def open_serial_port(path: str, baud: int, label: str = "") -> Any:
     """
     import serial  # pyserial: termios set-up (raw, baud) and the exclusive lock (flock)
 
-    if not os.path.exists(path):
-        raise SerialPortError(f"{label}{path} does not exist")
     try:
         fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
     except OSError as exc:
-        raise SerialPortError(f"cannot open {label}{path}: {exc.strerror}") from None
+        raise SerialPortError(open_error_message(path, exc, label)) from None
     try:
         is_tty = os.isatty(fd)
     finally:

@@ -212,7 +212,7 @@ def test_safe_state_reported_before_the_link_locks() -> None:
 
 
 def test_missing_port_is_named() -> None:
-    with pytest.raises(HilLinkError, match=r"/dev/ttyWNC-missing not found: is the board"):
+    with pytest.raises(HilLinkError, match=r"/dev/ttyWNC-missing does not exist: is the board"):
         SerialBoardNode(CFG, "/dev/ttyWNC-missing")
 
 
@@ -223,7 +223,8 @@ def test_permission_denied_says_dialout(monkeypatch) -> None:
         raise serial.SerialException(errno.EACCES, f"could not open port {port}: denied")
 
     monkeypatch.setattr(serial, "serial_for_url", refuse)
-    with pytest.raises(HilLinkError, match=r"no permission to open /dev/ttyUSB0.*dialout"):
+    denied = r"no permission to open serial port /dev/ttyUSB0.*dialout"
+    with pytest.raises(HilLinkError, match=denied):
         SerialBoardNode(CFG, "/dev/ttyUSB0")
 
 
