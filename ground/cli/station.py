@@ -37,20 +37,13 @@ def _fail(message: str, code: int = 2) -> typer.Exit:
     return typer.Exit(code=code)
 
 
-def _crosscheck(inputs: Any, node: str, controller: str) -> None:
-    """The node description's plant and signals are the plant's, and the controller fits the
-    node (ground.controller.crosscheck, the check shared with `wnc hil run`)."""
-    from ground.controller.crosscheck import (
-        MismatchError,
-        check_controller_node,
-        check_node_plant,
-        timing_of_controller_file,
-    )
+def _crosscheck(inputs: Any, node: str) -> None:
+    """The node description's plant and signals are the plant's (ground.controller.crosscheck,
+    as `wnc hil run`); the controller's fit to the node was checked by load_inputs."""
+    from ground.controller.crosscheck import MismatchError, check_node_plant
 
     try:
         check_node_plant(inputs.cfg, node)
-        timing = timing_of_controller_file(inputs.controller_file, controller)
-        check_controller_node(timing, inputs.cfg, node)
     except MismatchError as exc:
         raise _fail(str(exc)) from None
 
@@ -265,7 +258,7 @@ def run(
             inputs, switching = build_switching(load_node(node), bank, start_trim, eps_s)
         else:
             inputs = load_inputs(node, controller)
-            _crosscheck(inputs, node, controller)
+            _crosscheck(inputs, node)
         kind = inputs.cfg.estimator if estimator is None else estimator
         lm = None
         if switching is not None:

@@ -193,8 +193,13 @@ def link_delays_s(cfg: NodeConfig) -> tuple[float, float]:
     return tau_u, tau_psi
 
 
-def check_controller_node(timing: LoopTiming, cfg: NodeConfig, node_source: str) -> None:
+def check_controller_node(
+    timing: LoopTiming, cfg: NodeConfig, node_source: str, *, check_rate: bool = True
+) -> None:
     """A controller fits a node description: plant, signal counts, tick rate, delays.
+
+    The delays are those of the node's slot groups (:func:`link_delays_s`), so a grouped node
+    description needs a controller designed for its shorter cycles.
 
     Parameters
     ----------
@@ -204,6 +209,9 @@ def check_controller_node(timing: LoopTiming, cfg: NodeConfig, node_source: str)
         The node description.
     node_source : str
         Its path or name, for messages.
+    check_rate : bool
+        Check the controller's tick rate (False for the controllers of a bank: the station's
+        switching supervisor realizes them at the node tick itself).
 
     Raises
     ------
@@ -220,7 +228,7 @@ def check_controller_node(timing: LoopTiming, cfg: NodeConfig, node_source: str)
             f"{n_u} commands and {n_psi} measured signals (K must be {n_u}x{n_psi})"
         )
     node_hz = 1.0 / cfg.sub_s
-    if not math.isclose(timing.rate_hz, node_hz, rel_tol=RATE_RTOL):
+    if check_rate and not math.isclose(timing.rate_hz, node_hz, rel_tol=RATE_RTOL):
         raise MismatchError(
             f"{src} ticks at {timing.rate_hz:g} Hz but the {node} ticks at r_p/T_s = "
             f"{node_hz:g} Hz (T_s = {cfg.slot_s:g} s, r_p = {cfg.repeats})"

@@ -3,13 +3,13 @@
 The station runs the controller file's runtime on the node's link: the file must be for the
 same plant, with one feedback row per command and one column per measured signal, tick at the
 node tick ``T_s / r_p``, and be designed for the delays the link produces
-(``τ = 3(n_s+1)T_s`` per direction, :func:`ground.protocol.core.delay`). Each mismatch is one
-sentence naming both values.
+(``τ = 3(n_g+1)T_s`` per direction with the node's slot groups). That check is the one every
+command shares (:mod:`ground.controller.crosscheck`); each mismatch is one sentence naming both
+values. ``link_delays_s`` is crosscheck's, re-exported for the station's modules.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,13 +17,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ground.controller.crosscheck import (
+    MismatchError,
+    check_controller_node,
+    link_delays_s,
+    timing_of_controller_file,
+)
 from ground.protocol.node_config import NodeConfig
 from ground.station.port import StationError
 
 __all__ = ["StationInputs", "check_match", "link_delays_s", "load_inputs", "load_node", "summary"]
-
-#: Relative tolerance of "the same rate" and "the same delay".
-_RTOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -53,34 +56,18 @@ class StationInputs:
     name: str
 
 
-def link_delays_s(cfg: NodeConfig) -> tuple[float, float]:
-    """``(τ_u, τ_ψ)``: the scheme's delay of the command and of the measured-signal link, s.
-
-    Parameters
-    ----------
-    cfg : NodeConfig
-        Node description.
-
-    Returns
-    -------
-    tuple of float
-        ``3(n_s + 1) T_s`` per direction (DQI, :func:`ground.protocol.core.delay`).
-    """
-    from ground.protocol.core import Mode, delay
-
-    tau_u = delay(len(cfg.commands), cfg.slot_s, cfg.repeats, Mode.DQI).tau_s
-    tau_psi = delay(len(cfg.measured), cfg.slot_s, cfg.repeats, Mode.DQI).tau_s
-    return tau_u, tau_psi
-
-
-def _close(a: float, b: float) -> bool:
-    return math.isclose(a, b, rel_tol=_RTOL, abs_tol=1e-12)
-
-
 def check_match(
-    cfg: NodeConfig, cf: Any, where: str, check_rate: bool = True
+    cfg: NodeConfig,
+    cf: Any,
+    where: str,
+    check_rate: bool = True,
+    node_source: str | None = None,
 ) -> tuple[NDArray[np.float64], ...]:
-    """Check that controller file ``cf`` fits node description ``cfg``.
+    """Check that controller file ``cf`` fits node description ``cfg`` and return its trim.
+
+    Plant, signal counts, tick rate and the delays of the node's slot groups are the check every
+    command shares (:func:`ground.controller.crosscheck.check_controller_node`); the trim's
+    lengths are the station's own (it runs the controller around that operating point).
 
     Parameters
     ----------
@@ -93,6 +80,8 @@ def check_match(
     check_rate : bool
         Check the file's tick rate (False for a bank's controllers: the switching supervisor
         realizes them at the node tick itself).
+    node_source : str, optional
+        The node description's path or name, for messages (default its node name).
 
     Returns
     -------
@@ -105,30 +94,12 @@ def check_match(
         On the first mismatch (plant, signal counts, tick rate, delays, trim lengths).
     """
     n_psi, n_u = len(cfg.measured), len(cfg.commands)
-    if cf.plant != cfg.plant:
-        raise StationError(f"{where} is for plant {cf.plant!r}, the node for {cfg.plant!r}")
-    m, q = np.asarray(cf.K).shape
-    if (m, q) != (n_u, n_psi):
-        raise StationError(
-            f"{where} has a {m}x{q} feedback K but the node has {n_u} commands and "
-            f"{n_psi} measured signals"
-        )
-    if check_rate and not _close(cf.rate_hz * cfg.sub_s, 1.0):
-        raise StationError(
-            f"{where} ticks at {cf.rate_hz:g} Hz but the node ticks at r_p/T_s = "
-            f"{1.0 / cfg.sub_s:g} Hz (T_s = {cfg.slot_s:g} s, r_p = {cfg.repeats})"
-        )
-    tau_u, tau_psi = link_delays_s(cfg)
-    if cf.actuation == "tau1":
-        got_u, got_psi = cf.tau1_s, cf.tau2_s
-    else:
-        got_u, got_psi = cf.tau2_s, cf.tau1_s
-    if not (_close(got_u, tau_u) and _close(got_psi, tau_psi)):
-        raise StationError(
-            f"{where} was designed for delays tau_u = {got_u * 1e3:g} ms, tau_psi = "
-            f"{got_psi * 1e3:g} ms but the node's link gives {tau_u * 1e3:g} ms and "
-            f"{tau_psi * 1e3:g} ms"
-        )
+    source = cfg.node_name if node_source is None else node_source
+    try:
+        timing = timing_of_controller_file(cf, where)
+        check_controller_node(timing, cfg, source, check_rate=check_rate)
+    except MismatchError as exc:
+        raise StationError(str(exc)) from None
     trim = cf.trim or {}
     psi_bar = np.asarray(trim.get("psi", np.zeros(n_psi)), dtype=float).reshape(-1)
     u_bar = np.asarray(trim.get("u", np.zeros(n_u)), dtype=float).reshape(-1)
@@ -170,7 +141,7 @@ def load_inputs(node_path: str, controller_path: str) -> StationInputs:
         raise StationError(f"controller file {exc}") from None
     except OSError as exc:
         raise StationError(f"cannot read controller file {controller_path}: {exc}") from None
-    psi_bar, u_bar = check_match(cfg, cf, controller_path)
+    psi_bar, u_bar = check_match(cfg, cf, controller_path, node_source=node_path)
     n_omega = int(np.asarray(cf.linear_model["C"]).shape[0])
     return StationInputs(cfg, cf, psi_bar, u_bar, n_omega, Path(controller_path).stem)
 

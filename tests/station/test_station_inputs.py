@@ -75,7 +75,7 @@ def test_node_and_controller_that_do_not_match(
     msg = _bad(_station(_edited(climb_controller, tmp_path, rate_hz=100.0), radio))
     assert "ticks at 100 Hz" in msg and "200 Hz" in msg
     msg = _bad(_station(_edited(climb_controller, tmp_path, tau1_s=0.12), radio))
-    assert "designed for delays" in msg and "90 ms" in msg
+    assert "designed for tau_u = 120 ms" in msg and "gives tau_u = 90 ms" in msg
     # the same controller for a node with other signal counts (the crane: 5 measured, 3 commands)
     msg = _bad(_station(_edited(climb_controller, tmp_path, plant="crane"), radio, node="crane"))
     assert "2x6 feedback K" in msg and "3 commands" in msg and "5 measured" in msg
@@ -110,4 +110,33 @@ def test_node_emulate_bad_input(pty_path: str) -> None:
     assert "does not exist" in _bad(["node", "emulate", "quadrotor", "--radio", "serial:/dev/nx"])
     assert "--duration" in _bad(
         ["node", "emulate", "quadrotor", "--radio", radio, "--duration", "0"]
+    )
+
+
+def test_grouped_node_needs_a_controller_for_its_groups(
+    climb_controller: Path, pty_path: str, tmp_path: Path
+) -> None:
+    """The station's check is crosscheck's and follows the slot groups: quadrotor-grouped
+    (one group per direction) gives tau = 3 (1 + 1) T_s = 60 ms per direction (T_s = 10 ms),
+    not the 90/210 ms of the ungrouped quadrotor the climb's controller was designed for."""
+    from ground.controller.controller_file import save
+    from ground.protocol.node_config import load_node_config
+    from ground.station.inputs import load_inputs
+    from scenarios.controllers import loop_controller_file, quadrotor_loop
+
+    cfg = load_node_config("quadrotor-grouped")
+    assert 3 * (1 + 1) * cfg.slot_s == pytest.approx(0.06)
+    grouped = save(loop_controller_file(quadrotor_loop(cfg), 1.0 / cfg.sub_s),
+                   tmp_path / "grouped.json")  # fmt: skip
+    inputs = load_inputs("quadrotor-grouped", str(grouped))
+    assert inputs.cfg.uplink_group_lens == (6,)
+    taus = inputs.controller_file.tau1_s, inputs.controller_file.tau2_s
+    assert taus == pytest.approx((0.06, 0.06), abs=1e-9)
+    with pytest.raises(StationError, match="node description quadrotor gives tau_u = 90 ms"):
+        load_inputs("quadrotor", str(grouped))
+    msg = _bad(_station(climb_controller, f"serial:{pty_path}", node="quadrotor-grouped"))
+    assert msg == (
+        f"error: {climb_controller} was designed for tau_u = 90 ms, tau_psi = 210 ms but the "
+        "node description quadrotor-grouped gives tau_u = 60 ms, tau_psi = 60 ms (T_s = 0.01 s,"
+        " tolerance 1 us)"
     )
