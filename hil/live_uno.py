@@ -83,6 +83,8 @@ class SimUnoRun(PlantSideRun):
         the shadow receiver, ``R_c`` NaN).
     t_release_s, t0_monotonic_s, stop, bytes_in : float or None, float, str, int
         As :class:`~emulator.node.realtime.PlantSideRun`.
+    bad_signature, counters : list, dict
+        As :class:`~emulator.node.realtime.PlantSideRun`: empty (the Uno has no signing code).
     sensors_late : int
         Sensor vectors whose last byte entered the board after the tick they were meant for
         (that tick used the previous vector).

@@ -115,6 +115,7 @@ def launch(
     seed: int = 1,
     rt_priority: int = 0,
     board: str = "host",
+    signed: bool | None = None,
 ) -> LiveRun:
     """Run station, bridge and emulated node as three processes; wait for all three.
 
@@ -137,6 +138,9 @@ def launch(
     board : str
         ``--board`` of the plant side: ``"host"`` (the host build of the board main loop) or
         ``"uno-sim"`` (the Uno's HIL image on simavr in real time, ``hil/live_uno.py``).
+    signed : bool, optional
+        Signed commands (the link key of ``wnc keys``, both ends' default) or ``--unsigned`` at
+        both ends; default: signed, except for ``"uno-sim"`` (no signing code on the Uno).
 
     Returns
     -------
@@ -148,6 +152,9 @@ def launch(
     files = []
     rt = ["--rt-priority", str(rt_priority)]
     rt_station = ["--rt-priority", str(rt_priority + 10 if rt_priority else 0)]
+    if signed is None:
+        signed = board != "uno-sim"  # the Uno image has no signing code
+    unsigned = [] if signed else ["--unsigned"]
     try:
         bridge_args = ["radio", "bridge", "--make-ptys", "--json", "--seed", str(seed), *rt]
         for item in link or []:
@@ -169,6 +176,7 @@ def launch(
                 "node", "emulate", "quadrotor", "--radio", f"serial:{pty_b}",
                 "--record", str(out_dir / "node"),
                 "--json", "--ready-file", str(ready), "--board", board, *rt,
+                *unsigned,
             ),
             stdout=node_out, stderr=node_err, env=env,
         )  # fmt: skip
@@ -182,6 +190,7 @@ def launch(
                 "--radio", f"serial:{pty_a}", "--duration", f"{duration_s:g}",
                 "--record", str(out_dir / "station"), "--json-lines",
                 "--profile", "quadrotor-climb", "--release", f"{release_s:g}", *rt_station,
+                *unsigned,
             ),
             stdout=st_out, stderr=st_err, env=env,
         )  # fmt: skip
@@ -215,6 +224,17 @@ def _load(folder: Path) -> tuple[dict[str, Any], dict[str, Array]]:
     with np.load(folder / "trace.npz") as npz:
         arrays = {k: npz[k] for k in npz.files}
     return metrics, arrays
+
+
+def _command_key(metrics: dict[str, Any]) -> bytes | None:
+    """The link key the station's record says its commands were signed with (None: unsigned;
+    a record from before signed stations has no ``signing``)."""
+    signing = metrics.get("signing") or {}
+    if not signing.get("signed"):
+        return None
+    from ground.protocol.link_key import load_key
+
+    return load_key(Path(signing["key_file"]))
 
 
 def _frames(t: Array, lengths: Array, data: Array, shift_s: float) -> list[tuple[float, bytes]]:
@@ -275,7 +295,8 @@ def analyse(
     rel_up = [r for r in rel_up if r[0] <= t_end]
     up = link_report(up_samples, rel_up, up_cycle, cfg.sub_s, 2, t_from_s=t_from)
     down_samples = cycle_sample_times(
-        _frames(st["down_frame_t"], st["down_frame_len"], st["down_frame_bytes"], st_shift)
+        _frames(st["down_frame_t"], st["down_frame_len"], st["down_frame_bytes"], st_shift),
+        _command_key(st_m),
     )
     # command releases by cycle number, complete unless the node's incomplete counter moved
     t_inc = {float(t) for t, a, b in zip(nd["t"][1:], nd["incomplete"][1:], nd["incomplete"][:-1],

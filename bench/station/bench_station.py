@@ -10,7 +10,8 @@ no disturbance) with the derived tolerance. Figures go to docs/benchmarks.md by 
 instead of the host build of the board main loop (hil/live_uno.py).
 
 Usage: ``.venv/bin/python bench/station/bench_station.py [--duration 60] [--rt-priority 20]
-[--board host|uno-sim] [--out DIR]`` (``make bench-station``).
+[--board host|uno-sim] [--unsigned] [--out DIR]`` (``make bench-station``). The commands are
+signed with the link key unless ``--unsigned`` (always unsigned with ``uno-sim``).
 """
 
 from __future__ import annotations
@@ -34,6 +35,9 @@ def main() -> int:
         default="host",
         help="plant-side firmware: host build or the Uno's image on simavr",
     )
+    ap.add_argument(
+        "--unsigned", action="store_true", help="unsigned commands (default: signed, host board)"
+    )
     args = ap.parse_args()
     if not args.duration > args.release + 7.5:
         print("error: --duration must exceed --release + 7.5 s (the climb)", file=sys.stderr)
@@ -50,7 +54,8 @@ def main() -> int:
         controller = save(loop_controller_file(quadrotor_loop(cfg), 1.0 / cfg.sub_s),
                           out / "climb.json")  # fmt: skip
         run = launch(out / "run", controller, args.duration, args.release,
-                     rt_priority=args.rt_priority, board=args.board)  # fmt: skip
+                     rt_priority=args.rt_priority, board=args.board,
+                     signed=False if args.unsigned else None)  # fmt: skip
         result = analyse(run.out_dir)
     bridge = run.bridge or {}
     result["returncodes"] = run.returncodes

@@ -218,6 +218,12 @@ class EmulatedNode:
         cycle, _ = self.last_release()  # reads the counters once; `released` from that read
         return cycle if self._cnt.released else -1
 
+    def bad_signatures(self) -> int:
+        """Command frames the signature check rejected so far (``counters()["bad_signature"]``
+        without building a dict: the real-time plant side records it every tick)."""
+        self._lib.wncn_counters(self._node, self._cnt)
+        return int(self._cnt.bad_signature)
+
     def counters(self) -> dict[str, int]:
         """All counters of the node (receiver, decoder, transmitter, application)."""
         self._lib.wncn_counters(self._node, self._cnt)

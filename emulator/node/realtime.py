@@ -96,6 +96,12 @@ class PlantSideRun:
         Why the run ended.
     bytes_in : int
         Radio bytes received.
+    bad_signature : list of int
+        The board's count of command frames its signature check rejected (unsigned, signed
+        with another key, replayed) after each tick; empty for a board without signing code.
+    counters : dict
+        All the board's counters at the end (:meth:`EmulatedNode.counters`; empty if the
+        board has none to read).
     """
 
     t: list[float] = field(default_factory=list)
@@ -111,6 +117,8 @@ class PlantSideRun:
     t0_monotonic_s: float = 0.0
     stop: str = ""
     bytes_in: int = 0
+    bad_signature: list[int] = field(default_factory=list)
+    counters: dict[str, int] = field(default_factory=dict)
 
 
 class RealtimePlantSide:
@@ -132,11 +140,16 @@ class RealtimePlantSide:
         Constant disturbance (default zeros).
     clock : callable
         Monotonic clock, s.
+    key : bytes, optional
+        32-byte link key: the board accepts only command frames MAVLink 2 signed with it
+        (per-stream replay check, as the PIC32 image); forged, unsigned and replayed frames are
+        counted (:attr:`PlantSideRun.bad_signature`) and never reach the receiver. ``None``
+        (default): unsigned commands, as the Uno image.
 
     Raises
     ------
     ValueError
-        If ``dt_s`` does not divide the node tick.
+        If ``dt_s`` does not divide the node tick, or the key is not 32 bytes.
     """
 
     def __init__(
@@ -148,7 +161,11 @@ class RealtimePlantSide:
         fd: int,
         xi: ArrayLike | None = None,
         clock: Callable[[], float] = time.monotonic,
+        key: bytes | None = None,
     ) -> None:
+        if key is not None and len(key) != 32:
+            raise ValueError(f"a link key has 32 bytes, not {len(key)}")
+        self.key = None if key is None else bytes(key)
         ratio = cfg.sub_s / dt_s if dt_s > 0 else math.inf
         if (
             not math.isfinite(ratio)
@@ -189,10 +206,11 @@ class RealtimePlantSide:
         PlantSideRun
             Everything up to the end (also after ^C / SIGTERM mapped to KeyboardInterrupt).
         """
-        node = EmulatedNode(self.cfg, t0_s=0.0, shared_uart=False)
+        node = EmulatedNode(self.cfg, t0_s=0.0, shared_uart=False, key=self.key)
         rec = PlantSideRun()
         with no_gc():
             self._loop(rec, node, duration_s)
+        rec.counters = node.counters()
         return rec
 
     def _loop(self, rec: PlantSideRun, node: EmulatedNode, duration_s: float | None) -> None:
@@ -253,6 +271,7 @@ class RealtimePlantSide:
             cycle, t_sched = node.last_release()
             rec.releases.append((out.actuators[-1][0], cycle, t_sched))
         incomplete = status.incomplete if status is not None else 0
+        rejected = node.bad_signatures()
         n_run = len(out.actuators)
         for t_a, vals in out.actuators:
             rec.t.append(t_a)
@@ -261,6 +280,7 @@ class RealtimePlantSide:
             rec.released.append(released)
             rec.incomplete.append(incomplete)
             rec.safe.append(safe)
+            rec.bad_signature.append(rejected)
             rec.lateness_s.append(now - t_a)
         u = np.asarray(out.actuators[-1][1], dtype=float)
         if not flying and not safe:
@@ -298,13 +318,14 @@ def plant_record(rec: PlantSideRun, cfg: NodeConfig) -> dict[str, Any]:
     -------
     dict
         ``t``, ``x``, ``u_applied``, ``released``, ``incomplete``, ``safe``, ``lateness_s``,
-        ``releases`` (rows: tick instant, cycle, scheduled release instant) and the uplink
-        frames (``up_frame_t``, ``up_frame_len``, ``up_frame_bytes``).
+        ``releases`` (rows: tick instant, cycle, scheduled release instant), the uplink
+        frames (``up_frame_t``, ``up_frame_len``, ``up_frame_bytes``) and, for a board that
+        checks signatures, ``bad_signature`` (rejected command frames after each tick).
     """
     n = len(rec.t)
     nx = rec.x[0].size if n else 0
     frames = rec.up_frames
-    return {
+    arrays = {
         "t": np.asarray(rec.t, dtype=float),
         "x": np.asarray(rec.x, dtype=float).reshape(n, nx),
         "u_applied": np.asarray(rec.u, dtype=float).reshape(n, len(cfg.commands)),
@@ -317,3 +338,6 @@ def plant_record(rec: PlantSideRun, cfg: NodeConfig) -> dict[str, Any]:
         "up_frame_len": np.asarray([len(f[1]) for f in frames], dtype=np.int64),
         "up_frame_bytes": np.frombuffer(b"".join(f[1] for f in frames), dtype=np.uint8),
     }
+    if n and len(rec.bad_signature) == n:
+        arrays["bad_signature"] = np.asarray(rec.bad_signature, dtype=np.int64)
+    return arrays

@@ -17,6 +17,13 @@ _RECORD = typer.Option(None, "--record", help="Write the plant-side run here.")
 _READY = typer.Option(
     None, "--ready-file", help="Create this file when the real-time loop starts (scripts)."
 )
+_KEY = typer.Option(
+    None,
+    "--key",
+    help="Link key file commands must be signed with (default: $WNC_KEY_FILE, else "
+    "keys/link.key); --board host only.",
+    show_default=False,
+)
 
 
 def _fail(message: str, code: int = 2) -> typer.Exit:
@@ -32,7 +39,9 @@ def _on_sigterm(signum: int, frame: Any) -> None:
 _BOARDS = ("host", "uno-sim")
 
 
-def _plant_side(board: str, cfg: Any, model: Any, x0: Any, step: float, fd: int) -> Any:
+def _plant_side(
+    board: str, cfg: Any, model: Any, x0: Any, step: float, fd: int, key: bytes | None
+) -> Any:
     """The real-time plant side for ``--board`` (ValueError on a bad step, FileNotFoundError or
     ImportError on a missing build)."""
     if board == "uno-sim":
@@ -41,7 +50,44 @@ def _plant_side(board: str, cfg: Any, model: Any, x0: Any, step: float, fd: int)
         return SimUnoPlantSide(cfg, model, x0, step, fd)
     from emulator.node.realtime import RealtimePlantSide
 
-    return RealtimePlantSide(cfg, model, x0, step, fd)
+    return RealtimePlantSide(cfg, model, x0, step, fd, key=key)
+
+
+def verify_key(board: str, key: Path | None, unsigned: bool) -> bytes | None:
+    """The link key the plant side verifies commands with (None: unsigned commands).
+
+    ``--board host`` verifies by default (as the PIC32 image); ``--board uno-sim`` cannot (the
+    Uno image has no signing code) and takes unsigned commands only.
+
+    Parameters
+    ----------
+    board : str
+        ``--board``.
+    key : pathlib.Path or None
+        ``--key`` (None: ``$WNC_KEY_FILE``, else ``keys/link.key``).
+    unsigned : bool
+        ``--unsigned``.
+
+    Returns
+    -------
+    bytes or None
+
+    Raises
+    ------
+    typer.Exit
+        Exit 2 with one sentence: conflicting options, or a key file that cannot be used.
+    """
+    if key is not None and (unsigned or board == "uno-sim"):
+        why = "--unsigned" if unsigned else "--board uno-sim (the Uno image has no signing code)"
+        raise _fail(f"--key does not apply with {why}")
+    if unsigned or board == "uno-sim":
+        return None
+    from ground.protocol.link_key import KeyFileError, default_key_path, load_key
+
+    try:
+        return load_key(default_key_path() if key is None else key)
+    except KeyFileError as exc:
+        raise _fail(f"{exc} (or --unsigned to accept unsigned commands)") from None
 
 
 def parse_trim(text: str | None) -> tuple[float, float] | None:
@@ -85,11 +131,17 @@ def emulate(
         help="Plant-side firmware: host (host build of the board main loop) or uno-sim (the "
         "Uno's HIL image on simavr, paced to real time; unsigned commands only).",
     ),
+    key: Path = _KEY,
+    unsigned: bool = typer.Option(
+        False, "--unsigned", help="Accept unsigned commands (as the Uno) instead of verifying."
+    ),
 ) -> None:
     """Run the plant model and the plant-side firmware (host build of the board main loop) in
     real time on a radio port: the station's counterpart without hardware.
 
-    The plant is held at its trim until the first complete command cycle arrives.
+    The plant is held at its trim until the first complete command cycle arrives. With
+    --board host the firmware accepts only commands signed with the link key (as the PIC32),
+    unless --unsigned; rejected frames are counted and never move an actuator.
     """
     from ground.protocol.node_config import load_node_config
     from ground.station.port import StationError, open_radio, parse_radio
@@ -120,6 +172,7 @@ def emulate(
     if not (math.isfinite(step) and 0.0 < step <= cfg.sub_s):
         raise _fail(f"--dt must be > 0 and at most T_s / r_p = {cfg.sub_s:g} s (got {dt})")
     op = model.trim(*vxz) if vxz is not None else model.trim()
+    link_key = verify_key(board, key, unsigned)
     import numpy as np
 
     from emulator.node.realtime import plant_record
@@ -132,7 +185,7 @@ def emulate(
         raise _fail(str(exc)) from None
     try:
         try:
-            side = _plant_side(board, cfg, model, op.x, step, port.fd)
+            side = _plant_side(board, cfg, model, op.x, step, port.fd, link_key)
         except ValueError as exc:
             raise _fail(str(exc)) from None
         except (ImportError, FileNotFoundError) as exc:
@@ -163,6 +216,8 @@ def emulate(
         "state_names": list(model.state_names),
         "board": board,
         "lateness": quantiles_s(np.asarray(rec.lateness_s, dtype=float)),
+        "signed_commands": link_key is not None,
+        "bad_signature": int(rec.counters.get("bad_signature", 0)),
     }
     if board == "uno-sim":
         from hil.live_uno import sim_uno_record
@@ -185,6 +240,13 @@ def emulate(
             f"{summary['released_command_cycles']} released / "
             f"{summary['incomplete_command_cycles']} incomplete, "
             f"{'safe' if summary['safe_at_end'] else 'commanded'} at the end",
+            err=True,
+        )
+    if summary["bad_signature"]:
+        typer.echo(
+            f"warning: {summary['bad_signature']} command frames failed the signature check "
+            "(unsigned, another key or replayed) and were dropped: does the station sign with "
+            "the same link key?",
             err=True,
         )
     if rec.stop == "radio port closed":

@@ -30,6 +30,19 @@ _ZLISTEN = typer.Option(
     None, "--zenoh-listen", help="zenoh endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeat)."
 )
 _ZCONNECT = typer.Option(None, "--zenoh-connect", help="zenoh endpoint to connect to (repeatable).")
+_KEY = typer.Option(
+    None,
+    "--key",
+    help="Link key file the commands are signed with (default: $WNC_KEY_FILE, else "
+    "keys/link.key; `wnc keys new`).",
+    show_default=False,
+)
+_UNSIGNED = typer.Option(
+    False,
+    "--unsigned",
+    help="Send unsigned commands, for a board without signing code (the Uno, --board uno-sim); "
+    "the PIC32 and the emulated node reject them.",
+)
 
 
 def _fail(message: str, code: int = 2) -> typer.Exit:
@@ -45,6 +58,41 @@ def _crosscheck(inputs: Any, node: str) -> None:
     try:
         check_node_plant(inputs.cfg, node)
     except MismatchError as exc:
+        raise _fail(str(exc)) from None
+
+
+def command_signing(key: Path | None, unsigned: bool) -> Any:
+    """The station's signing of ``--key``/``--unsigned`` (None: unsigned commands).
+
+    Parameters
+    ----------
+    key : pathlib.Path or None
+        ``--key`` (None: ``$WNC_KEY_FILE``, else ``keys/link.key``).
+    unsigned : bool
+        ``--unsigned``.
+
+    Returns
+    -------
+    ground.station.signing.StationSigning or None
+
+    Raises
+    ------
+    typer.Exit
+        Exit 2 with one sentence: both options, or a key or timestamp file that cannot be used.
+    """
+    if unsigned:
+        if key is not None:
+            raise _fail("--key and --unsigned exclude each other (unsigned commands need no key)")
+        return None
+    from ground.protocol.link_key import KeyFileError, default_key_path
+    from ground.station.signing import SigningStateError, StationSigning
+
+    path = default_key_path() if key is None else key
+    try:
+        return StationSigning.from_key_file(path)
+    except KeyFileError as exc:
+        raise _fail(f"{exc} (or --unsigned for a board without link security, the Uno)") from None
+    except SigningStateError as exc:
         raise _fail(str(exc)) from None
 
 
@@ -221,12 +269,16 @@ def run(
     estimator: str = typer.Option(
         None, "--estimator", help="State estimator: none, kf, ukf (default the node description's)."
     ),
+    key: Path = _KEY,
+    unsigned: bool = _UNSIGNED,
 ) -> None:
     """Run the ground node in real time: receive, reconstruct, control, transmit.
 
     Ticks at T_s / r_p of the host's monotonic clock; measures each tick's lateness, supervises
     the measurement link (incomplete cycles, resyncs, rejected frames, loss and recovery) and
-    reports telemetry and events. Exit 1 if no complete cycle ever arrived or the port closed.
+    reports telemetry and events. The command frames are MAVLink 2 signed with the link key
+    (the emulated node and the PIC32 verify them), unless --unsigned (the Uno).
+    Exit 1 if no complete cycle ever arrived or the port closed.
     """
     from ground.station.realtime import check_priority, use_realtime_priority
 
@@ -266,6 +318,7 @@ def run(
         stage = build_estimator(kind, inputs.cfg, inputs.controller_file, lm)
         if record is not None and record.exists() and not record.is_dir():
             raise StationError(f"--record {record} exists and is not a folder")
+        signing = command_signing(key, unsigned)
         port = open_radio(path, baud)
     except StationError as exc:
         raise _fail(str(exc)) from None
@@ -324,8 +377,9 @@ def run(
             outputs.append(EventLog(record))
         signal.signal(signal.SIGTERM, _on_sigterm)
         station = Station(
-            inputs, ctrl, port.fd, opts, outputs, commands, switching=switching, estimator=stage
-        )
+            inputs, ctrl, port.fd, opts, outputs, commands, switching=switching, estimator=stage,
+            signing=signing,
+        )  # fmt: skip
         try:
             use_realtime_priority(rt_priority)
         except StationError as exc:
@@ -345,6 +399,7 @@ def run(
         write_run(record, metrics, arrays, cols)
     brief = {k: metrics[k] for k in ("stop", "ticks", "lateness", "tick_cost", "late_ticks")}
     brief["link"] = metrics["link"]
+    brief["signed"] = metrics["signing"]["signed"]
     if json_lines:
         sys.stdout.write(json.dumps({"summary": brief}, allow_nan=False) + "\n")
     else:
@@ -380,6 +435,14 @@ def _print_summary(metrics: dict[str, Any]) -> None:
         f"{link['complete']} complete, {link['incomplete']} incomplete cycles, "
         f"{link['rejected']} rejected frames, {link['resyncs']} resyncs, "
         f"{link['losses']} losses",
+        err=True,
+    )
+    sg = metrics["signing"]
+    typer.echo(
+        f"commands signed (MAVLink 2, link id {sg['link_id']}; next timestamp "
+        f"{sg['next_timestamp']} stored in {sg['state_file']})"
+        if sg["signed"]
+        else "commands unsigned (--unsigned)",
         err=True,
     )
 

@@ -348,6 +348,11 @@ class GroundNode:
             est.sent(now, frame)
         return frame
 
+    @property
+    def sign_timestamp(self) -> int | None:
+        """The signing timestamp of the next command frame (``None``: unsigned commands)."""
+        return self._tx.signing_timestamp
+
     def counters(self) -> dict[str, int]:
         """Receiver counters of the measured-signal link (``wnc_rx``) and decoder rejections."""
         dec = {f"dec_{k}": v for k, v in self._rx.decoder_counters.items()}

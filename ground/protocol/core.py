@@ -470,6 +470,15 @@ class Transmitter:
         self._signing.link_id = link_id
         lib.wnc_tx_set_signing(self._tx, self._signing)
 
+    @property
+    def signing_timestamp(self) -> int | None:
+        """The signing timestamp the next frame will carry (``None``: frames go unsigned).
+
+        The core increments it by one per signed frame; a station stores it so that its next
+        session starts above it (:mod:`ground.station.signing`).
+        """
+        return None if self._signing is None else int(self._signing.timestamp)
+
     def tick(self, now: int, sample: NDArray[Any] | list[float]) -> bytes | None:
         """Advance to ``now``; return the frame due, if any.
 

@@ -36,6 +36,7 @@ from ground.protocol.core import RX_FLAG_COMPLETE
 from ground.station.inputs import StationInputs, link_delays_s
 from ground.station.port import read_available
 from ground.station.realtime import no_gc
+from ground.station.signing import StationSigning, TimestampStore
 from ground.station.supervision import LinkSupervisor
 from ground.station.switching import StationSwitching
 
@@ -141,6 +142,9 @@ class StationRun:
         Ticks later than the bound.
     link : dict
         Final link state (:class:`~ground.station.supervision.LinkState`).
+    signing : dict
+        ``{"signed", "link_id", "first_timestamp", "next_timestamp", "state_file",
+        "key_file"}`` of the command link (MAVLink 2 signing, :mod:`ground.station.signing`).
     """
 
     gnode: GroundNode
@@ -156,6 +160,7 @@ class StationRun:
     stop: str = ""
     late_ticks: int = 0
     link: dict[str, Any] = field(default_factory=dict)
+    signing: dict[str, Any] = field(default_factory=dict)
 
 
 def quantiles_s(samples: Array) -> dict[str, float | None]:
@@ -223,6 +228,10 @@ class Station:
     estimator : EstimatorStage, optional
         The ground node's state estimator (:func:`ground.node.estimation.estimator_stage`);
         None (default): released vectors go to the reconstruction as they arrived.
+    signing : StationSigning, optional
+        Sign the command frames with this key, timestamps from ``first_timestamp`` on, stored in
+        its state file while running and at the end (:mod:`ground.station.signing`). None
+        (default): unsigned commands, for a board without signing code (the Uno).
     """
 
     def __init__(
@@ -236,8 +245,13 @@ class Station:
         clock: Callable[[], float] = time.monotonic,
         switching: StationSwitching | None = None,
         estimator: EstimatorStage | None = None,
+        signing: StationSigning | None = None,
     ) -> None:
         self.inputs = inputs
+        self.signing = signing
+        self._ts_store = (
+            TimestampStore(signing.state) if signing is not None and signing.state else None
+        )
         self.switching = switching
         self.estimator = estimator
         self.cfg = inputs.cfg
@@ -385,6 +399,8 @@ class Station:
             record=True,
             estimator=self.estimator,
             supervisor=None if self.switching is None else self.switching.sup,
+            key=None if self.signing is None else self.signing.key,
+            sign_timestamp=None if self.signing is None else self.signing.first_timestamp,
         )
         run = StationRun(gnode, np.zeros(n_cap), np.zeros(n_cap), np.zeros(n_cap))
         log = gnode.log
@@ -398,7 +414,26 @@ class Station:
         run.idle_s = run.idle_s[:n]
         run.stop = self._stop_reason
         run.link = sup.link.to_json()
+        self._store_timestamp(run, log.t_tick[-1] if n else 0.0, final=True)
+        sg = self.signing
+        run.signing = {
+            "signed": sg is not None,
+            "link_id": cfg.downlink_id if sg is not None else None,
+            "first_timestamp": sg.first_timestamp if sg is not None else None,
+            "next_timestamp": gnode.sign_timestamp,
+            "state_file": str(sg.state) if sg is not None and sg.state else None,
+            "key_file": str(sg.key_file) if sg is not None and sg.key_file else None,
+        }
         return run
+
+    def _store_timestamp(self, run: StationRun, t_s: float, final: bool = False) -> None:
+        """Store the next signing timestamp when due (MAVLink: at least once a minute)."""
+        ts = run.gnode.sign_timestamp
+        if self._ts_store is None or ts is None:
+            return
+        problem = self._ts_store.save(ts, t_s, force=final)
+        if problem:
+            self._emit(run, [_ev(t_s, "signing_state", problem)])
 
     def _loop(self, run: StationRun, duration_s: float | None) -> None:
         gnode = run.gnode
@@ -482,6 +517,7 @@ class Station:
                     self._emit(run, self.switching.new_events())
                 if n_ticks // self._cycle_ticks != n_done // self._cycle_ticks:
                     self._emit(run, sup.on_counters(now, gnode.counters()))
+                    self._store_timestamp(run, now)
                     msg = self._telemetry(run, now, n_ticks)
                     run.telemetry_count += 1
                     for o in self._outputs:

@@ -159,6 +159,7 @@ def run_record(
         "telemetry_messages": run.telemetry_count,
         "estimator": _estimator(g.estimator),
         "estimator_idle": quantiles_s(run.idle_s[:n][run.idle_s[:n] > 0.0]),
+        "signing": run.signing,
     }
     return metrics, arrays, cols
 

@@ -1,10 +1,11 @@
-"""Shared fixtures of the live-station tests: the climb's controller file (written once), the
-real-time priority the three-process runs may use."""
+"""Shared fixtures of the live-station tests: the climb's controller file (written once) and the
+station's inputs made of it, the real-time priority the three-process runs may use."""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -19,6 +20,14 @@ def climb_controller(tmp_path_factory: pytest.TempPathFactory) -> Path:
     cfg = load_node_config("quadrotor")
     path = tmp_path_factory.mktemp("station") / "climb.json"
     return save(loop_controller_file(quadrotor_loop(cfg), 1.0 / cfg.sub_s), path)
+
+
+@pytest.fixture()
+def inputs(climb_controller: Path) -> Any:
+    """The station's inputs of the climb: quadrotor node description and ``climb_controller``."""
+    from ground.station.inputs import load_inputs
+
+    return load_inputs("quadrotor", str(climb_controller))
 
 
 @pytest.fixture(scope="session")

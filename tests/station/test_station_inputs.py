@@ -140,3 +140,29 @@ def test_grouped_node_needs_a_controller_for_its_groups(
         "node description quadrotor-grouped gives tau_u = 60 ms, tau_psi = 60 ms (T_s = 0.01 s,"
         " tolerance 1 us)"
     )
+
+
+def test_key_options(climb_controller: Path, pty_path: str, tmp_path: Path) -> None:
+    """`--key`/`--unsigned` of both ends: a missing key, both options, a key the board cannot
+    use, and a broken signing-timestamp file are one sentence and exit 2 before any work."""
+    from ground.protocol.link_key import write_key
+
+    radio = f"serial:{pty_path}"
+    missing = tmp_path / "none.key"
+    msg = _bad(_station(climb_controller, radio, "--key", str(missing)))
+    assert msg.startswith(f"error: key file {missing} not found") and "--unsigned" in msg
+    msg = _bad(_station(climb_controller, radio, "--key", str(missing), "--unsigned"))
+    assert msg == "error: --key and --unsigned exclude each other (unsigned commands need no key)"
+    key = tmp_path / "link.key"
+    write_key(key)
+    (tmp_path / "link.key.timestamp").write_text("yesterday\n")
+    msg = _bad(_station(climb_controller, radio, "--key", str(key)))
+    assert msg.startswith(f"error: signing timestamp file {key}.timestamp holds no 48-bit")
+    node = ["node", "emulate", "quadrotor", "--radio", radio]
+    msg = _bad([*node, "--board", "uno-sim", "--key", str(key)])
+    assert msg == (
+        "error: --key does not apply with --board uno-sim (the Uno image has no signing code)"
+    )
+    assert "--key does not apply with --unsigned" in _bad([*node, "--key", str(key), "--unsigned"])
+    msg = _bad([*node, "--key", str(missing)])
+    assert msg.startswith(f"error: key file {missing} not found") and "--unsigned" in msg

@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 
 from ground.cli.main import app
 from ground.controller.runtime import RuntimeController
-from ground.station.inputs import StationInputs, load_inputs
+from ground.station.inputs import StationInputs
 from ground.station.loop import Station, StationOptions, StationRun
 
 
@@ -37,11 +37,6 @@ def pty_pair() -> Iterator[tuple[int, int]]:
             os.close(fd)
         except OSError:
             pass
-
-
-@pytest.fixture()
-def inputs(climb_controller: Path) -> StationInputs:
-    return load_inputs("quadrotor", str(climb_controller))
 
 
 class Collect:
