@@ -10,7 +10,9 @@ genuine command frames it captured earlier, or jams both directions for a while.
 Checked: with the same link key at both ends the commands are accepted and the plant flies; a
 wrong key, or only one end signing, is counted on the node for every command frame and the
 actuators stay at the node's safe values; forged and replayed frames are each counted once and
-no actuator ever takes a forged value. The signed frames carry consecutive timestamps from
+no actuator ever takes a forged value; a jam raises the station's ``link_lost`` event, the
+plant side holds its safe values within ``safe_after_cycles`` command cycles, and the station's
+``link_recovered`` follows when the jam ends. The signed frames carry consecutive timestamps from
 the session's start value on, and the station stores the next one (ground/station/signing.py).
 """
 
@@ -289,3 +291,37 @@ def test_forged_and_replayed_frames_are_rejected_while_the_loop_flies(
     u = np.asarray(rec.u)
     v_max = np.array([c.max for c in inputs.cfg.commands])
     assert np.all(u < v_max - 1.0), "no actuator took the forger's value"
+
+
+def test_jam_raises_link_lost_safe_state_then_recovery(inputs: StationInputs, ptys) -> None:
+    duration_s = 4.5
+    run, rec, out, relay = _live(
+        inputs, ptys, duration_s, KEY, KEY, jam_after_start_s=(2.0, 3.0)
+    )
+    assert relay.jam is not None
+    jam = tuple(t - run.t0_monotonic_s for t in relay.jam)  # station time, s
+    ev = [(e["event"], e["t_s"]) for e in out.events]
+    kinds = [k for k, _ in ev]
+    assert "link_up" in kinds, ev
+    i_lost = kinds.index("link_lost")
+    t_lost = ev[i_lost][1]
+    # declared after the jam began, within link_loss_cycles uplink cycles (3 x 70 ms) plus one
+    # cycle for the phase of the last complete release
+    cycle_up = inputs.cfg.uplink_cycle_s()
+    assert jam[0] < t_lost < jam[0] + 4 * cycle_up + 0.05, ev
+    rec_after = [t for k, t in ev[i_lost:] if k == "link_recovered"]
+    assert rec_after and jam[1] < rec_after[0] < jam[1] + 1.0, ev
+    # the plant side: safe within safe_after_cycles command cycles of the jam's start (plus
+    # one cycle for the phase), its safe values held through the jam, flying again after it
+    t = np.asarray(rec.t) + (rec.t0_monotonic_s - run.t0_monotonic_s)
+    safe = np.asarray(rec.safe)
+    cycle_down = inputs.cfg.downlink_cycle_s()
+    n_safe = inputs.cfg.safe_after_cycles
+    bound = jam[0] + (n_safe + 1) * cycle_down + 0.05
+    in_jam = (t > bound) & (t < jam[1])
+    assert in_jam.sum() > 100 and safe[in_jam].all()
+    u = np.asarray(rec.u)
+    assert np.allclose(u[in_jam], _safe(inputs))
+    assert not safe[(t < jam[0]) & (t > 1.5)].any()
+    after = (t > jam[1] + 1.0) & (t < duration_s)  # the plant side outlives the station
+    assert after.sum() > 50 and not safe[after].any()
