@@ -328,6 +328,7 @@ def analyse(
         "station": {k: st_m[k] for k in ("stop", "ticks", "late_ticks", "link", "counters")},
         "node": {k: nd_m[k] for k in ("stop", "ticks", "incomplete_command_cycles")}
         | {"board": nd_m.get("board", "host")}
+        | {k: nd_m.get(k) for k in ("signed_commands", "bad_signature")}
         | ({"uno_sim": uno} if uno is not None else {}),
         "trajectory": traj,
     }

@@ -3,7 +3,8 @@
 The C core's own figures (ns per tx/rx tick and per reconstruction evaluation, measured in C)
 come from the core's benchmark (bench/core); this one measures what the ground station pays when
 it drives the same code from Python: the raw cffi call (``lib.*``), the Pythonic wrapper
-(``ground.protocol.core``), and one evaluation inside the C sweep loop used by
+(``ground.protocol.core``; the transmitter also with one frame per call, unsigned and signed),
+and one evaluation inside the C sweep loop used by
 ``wnc reproduce fig3.3``. Median of 7 repeats of ``timeit``. Run: ``make bench-binding`` or
 ``.venv/bin/python bench/protocol/bench_binding.py [--json]``.
 """
@@ -69,6 +70,17 @@ def main() -> dict[str, float]:
     results["wrapper Transmitter.tick"] = _median_ns(
         lambda: tx2.tick(next(clock), sample_py), 20000
     )
+    # One frame per call (the clock advances one sub-slot), unsigned and MAVLink 2 signed: what
+    # signing the commands adds to the station's tick that sends a frame (issue 12).
+    for signed in (False, True):
+        tx3 = core.Transmitter(cfg)
+        if signed:
+            tx3.set_signing(bytes(range(32)), link_id=2, timestamp=1)
+        clock = iter(range(0, 10**9, SUB))
+        name = "signed (MAVLink 2)" if signed else "unsigned"
+        results[f"wrapper Transmitter.tick, a frame per call, {name}"] = _median_ns(
+            lambda t=tx3, c=clock: t.tick(next(c), sample_py), 20000
+        )
     rx2 = core.Receiver(cfg)
     clock = iter(range(10**9))
     results["wrapper Receiver.tick"] = _median_ns(lambda: rx2.tick(next(clock)), 20000)
