@@ -108,7 +108,7 @@ def build_spec(scenario_name: str, grid: list[str], seeds: int | None, settings:
         check_values(scenario, name, (value,), fixed)
     for axis in axes:
         check_values(scenario, axis.name, axis.values, fixed, names)
-    check_pairs({a.name: a.values for a in axes})
+    check_pairs({a.name: a.values for a in axes}, scenario, fixed)
     return SweepSpec(scenario.name, tuple(axes), fixed)
 
 
@@ -229,9 +229,11 @@ def run_command(
         "wall_s": run.wall_s,
         "store": str(out_dir / "sweep.zarr"),
     }
-    if run.dropped:
+    if run.partial:
+        summary["partial_metrics"] = len(run.partial)
         typer.echo(
-            f"warning: {run.dropped} metric values had no variable in the store (dropped)",
+            f"note: {len(run.partial)} metrics are missing at some points (e.g. "
+            f"{run.partial[0]}); the store's present.<metric> marks where each one exists",
             err=True,
         )
     if as_json:

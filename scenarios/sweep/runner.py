@@ -55,9 +55,10 @@ class SweepRun:
         Points already finished before (``--resume``).
     written : list of int
         Flat indices written by this run, in order.
-    dropped : int
-        Metric values without a variable in the store (a metric a later point had and the first
-        did not).
+    added : int
+        Variables added to the store after its first point (metrics that point did not have).
+    partial : list of str
+        Variables that some finished point lacks (masked by ``present.<name>`` in the store).
     wall_s : float
         Wall-clock time of the run, in s.
     """
@@ -65,7 +66,8 @@ class SweepRun:
     total: int
     skipped: int
     written: list[int] = field(default_factory=list)
-    dropped: int = 0
+    added: int = 0
+    partial: list[str] = field(default_factory=list)
     wall_s: float = 0.0
 
 
@@ -256,7 +258,7 @@ def run_sweep(
                 # Finished once journaled; the zarr group follows at most FLUSH_S later (and at
                 # every exit, below): rewriting it per point would cost the client as much as a
                 # worker's point.
-                run.dropped += store.write(index, metrics, flush=False)
+                run.added += store.write(index, metrics, flush=False)
                 run.written.append(flat)
                 if time.perf_counter() - last_flush >= FLUSH_S:
                     store.flush()
@@ -277,6 +279,7 @@ def run_sweep(
         finally:
             restore()
         store.flush()
+    run.partial = store.partial()
     run.wall_s = time.perf_counter() - t0
     return run
 

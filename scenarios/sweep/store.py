@@ -17,7 +17,12 @@ co-simulation: the client, not the workers, set the pace of a sweep.) A store wh
 behind its journal (killed between flushes) is brought up to date by ``--resume``.
 
 The store is created (in a temporary folder, then renamed) when the first point has finished,
-because only then are the scenario's metric names known.
+because only then are the scenario's metric names known. The variables are the union of the
+points' metric sets: a later point with a metric the others lack adds its variable (NaN at the
+points before it). NaN alone cannot say "this point has no such metric", because a metric may
+be NaN itself (``None`` in the scenario's metrics, a 0/0 ratio), so a variable that some finished
+point lacks gets an ``int8`` mask ``present.<metric>`` (1 where the point had it), written at the
+flush that first needs it. The journal keeps every value of every point.
 """
 
 from __future__ import annotations
@@ -35,7 +40,7 @@ import numpy as np
 
 from scenarios.sweep.grid import Axis, shape
 
-__all__ = ["JOURNAL", "STORE", "SweepSpec", "SweepStore", "open_dataset"]
+__all__ = ["JOURNAL", "PRESENT", "STORE", "SweepSpec", "SweepStore", "open_dataset"]
 
 #: The zarr group inside the output folder.
 STORE = "sweep.zarr"
@@ -44,6 +49,8 @@ JOURNAL = "points.jsonl"
 #: Version of the layout (stored; a different one is refused on resume). 2: values in the journal,
 #: one chunk per variable.
 FORMAT = 2
+#: Prefix of the mask of a variable that some finished point lacks (:meth:`SweepStore.flush`).
+PRESENT = "present."
 #: Longest interval, in s, between two rewrites of the zarr group by :func:`run_sweep
 #: <scenarios.sweep.runner.run_sweep>` while points arrive.
 FLUSH_S = 10.0
@@ -113,6 +120,9 @@ class SweepStore:
         self._values: dict[str, Any] = {}
         self._done = np.zeros(self.dims, dtype=np.int8)
         self._dirty = False
+        self._masks: set[str] = set()
+        self._present: dict[str, Any] = {}
+        self._handles: dict[str, Any] = {}
         if self.path.exists():
             stored = self._stored_spec()
             if stored != spec.as_json():
@@ -157,42 +167,76 @@ class SweepStore:
                 points[flat] = values
         return points
 
-    def _create(self, variables: Sequence[str]) -> None:
-        import dask.array as da
-        import xarray as xr
-
+    def _arrays(self, group: Any, floats: Sequence[str], ints: Sequence[str] = ()) -> None:
+        """Create empty variables in ``group`` (metadata only: the chunks are written by
+        flush()), as ``xarray.Dataset.to_zarr`` lays them out: the axes in ``dimension_names``,
+        one chunk per variable (the flush writes each variable once), NaN the fill value of
+        the floats. Plain zarr, because creating the quadrotor's ~150 variables through
+        xarray and dask cost the client 3.5 s of CPU (imports included) for every sweep, time
+        taken from the workers on a machine with as many workers as cores."""
         names = [a.name for a in self.spec.axes]
-        chunks = self.dims  # one chunk per variable: the flush writes each variable once
-        data = {
-            v: (names, da.full(self.dims, np.nan, chunks=chunks, dtype=np.float64))
-            for v in variables
-        }
-        data["done"] = (names, da.zeros(self.dims, chunks=chunks, dtype=np.int8))
-        ds = xr.Dataset(
-            data,
-            coords={a.name: np.asarray(a.values, dtype=np.float64) for a in self.spec.axes},
-            attrs={"wnc_sweep": json.dumps(self.spec.as_json(), sort_keys=True)},
-        )
-        encoding: dict[str, dict[str, Any]] = {v: {"chunks": chunks} for v in data}
-        for v in variables:
-            encoding[v]["_FillValue"] = np.nan
+        for v in floats:
+            group.create_array(
+                v, shape=self.dims, chunks=self.dims, dtype="f8", fill_value=np.nan,
+                dimension_names=names,
+            )  # fmt: skip
+        for v in ints:
+            group.create_array(
+                v, shape=self.dims, chunks=self.dims, dtype="i1", fill_value=0,
+                dimension_names=names,
+            )  # fmt: skip
+
+    def _create(self, variables: Sequence[str]) -> None:
+        import zarr
+
         self.out_dir.mkdir(parents=True, exist_ok=True)
         tmp = self.out_dir / (STORE + ".partial")
         shutil.rmtree(tmp, ignore_errors=True)
-        # Metadata and coordinates only; the chunks are written by flush().
-        ds.to_zarr(str(tmp), mode="w", encoding=encoding, compute=False, consolidated=False)
+        group = zarr.open_group(
+            str(tmp),
+            mode="w",
+            zarr_format=3,
+            attributes={"wnc_sweep": json.dumps(self.spec.as_json(), sort_keys=True)},
+        )
+        for a in self.spec.axes:  # the coordinates
+            group.create_array(
+                a.name, data=np.asarray(a.values, dtype=np.float64), dimension_names=[a.name]
+            )
+        self._arrays(group, variables, ["done"])
         self.journal.write_text("")
         os.replace(tmp, self.path)
+
+    def _add(self, floats: Sequence[str], masks: Sequence[str] = ()) -> None:
+        """Add empty variables to the group (a metric new at a later point, or a mask)."""
+        self._arrays(self._group, floats, masks)
+        self._handles.clear()
+
+    def _handle(self, name: str) -> Any:
+        """The zarr array of a variable (looked up once: a lookup reads its metadata)."""
+        if name not in self._handles:
+            self._handles[name] = self._group[name]
+        return self._handles[name]
 
     def _open(self) -> None:
         import zarr
 
         self._group = zarr.open_group(str(self.path), mode="r+")
+        self._handles.clear()
         coords = {a.name for a in self.spec.axes} | {"done"}
-        self._variables = tuple(k for k in self._group.array_keys() if k not in coords)
+        keys = list(self._group.array_keys())
+        self._masks = {k for k in keys if k.startswith(PRESENT)}
+        stored = [k for k in keys if k not in coords and k not in self._masks]
+        journal = self._journal_points()
+        # a point journaled just before its new variable reached the group (killed in between)
+        seen = {k for values in journal.values() for k in values}
+        new = sorted(seen - set(stored))
+        if new:
+            self._add(new)
+        self._variables = tuple(stored) + tuple(new)
         self._values = {v: np.full(self.dims, np.nan) for v in self._variables}
+        self._present = {v: np.zeros(self.dims, dtype=np.int8) for v in self._variables}
         self._done[...] = 0
-        for flat, values in self._journal_points().items():
+        for flat, values in journal.items():
             self._set(np.unravel_index(flat, self.dims), values)
         self._dirty = True  # the group may be behind the journal (killed between flushes)
 
@@ -200,7 +244,13 @@ class SweepStore:
         for name in self._variables:
             v = values.get(name)
             self._values[name][idx] = np.nan if v is None else float(v)
+            self._present[name][idx] = 0 if v is None else 1
         self._done[idx] = 1
+
+    def partial(self) -> list[str]:
+        """Variables that some finished point lacks (each has its mask ``present.<name>``)."""
+        done = self._done == 1
+        return [v for v in self._variables if np.any(done & (self._present[v] == 0))]
 
     def write(self, index: Sequence[int], metrics: Mapping[str, float], flush: bool = True) -> int:
         """Record one finished point: its journal line (with its values), then the zarr group.
@@ -218,16 +268,22 @@ class SweepStore:
         Returns
         -------
         int
-            Number of metrics of this point the store has no variable for (dropped).
+            Number of variables this point added to the store (metrics no earlier point had).
         """
         values = {self._variable(k): float(v) for k, v in metrics.items()}
         if self._group is None:
             if not self.path.exists():
                 self._create(sorted(values))
             self._open()
+        new = sorted(set(values) - set(self._variables))
+        if new:
+            self._add(new)
+            self._variables += tuple(new)
+            for name in new:
+                self._values[name] = np.full(self.dims, np.nan)
+                self._present[name] = np.zeros(self.dims, dtype=np.int8)
         idx = tuple(int(i) for i in index)
-        kept = {k: (v if math.isfinite(v) else repr(v)) for k, v in values.items()
-                if k in self._values}  # fmt: skip
+        kept = {k: (v if math.isfinite(v) else repr(v)) for k, v in values.items()}
         line = {"point": _flat(idx, self.dims), "index": list(idx), "values": kept}
         with self.journal.open("a") as fh:
             fh.write(json.dumps(line, allow_nan=False) + "\n")
@@ -237,7 +293,7 @@ class SweepStore:
         self._dirty = True
         if flush:
             self.flush()
-        return len(set(values) - set(self._variables))
+        return len(new)
 
     def flush(self) -> None:
         """Rewrite the zarr group from the journal's points (nothing to do if it is up to date)."""
@@ -247,15 +303,24 @@ class SweepStore:
             self._open()
         if not self._dirty:
             return
+        partial = self.partial()
+        masks = [PRESENT + v for v in partial if PRESENT + v not in self._masks]
+        if masks:
+            self._add([], masks)
+            self._masks.update(masks)
         for name in self._variables:
-            self._group[name][...] = self._values[name]
-        self._group["done"][...] = self._done
+            self._handle(name)[...] = self._values[name]
+        for name in partial:
+            self._handle(PRESENT + name)[...] = self._present[name]
+        self._handle("done")[...] = self._done
         self._dirty = False
 
     def _variable(self, metric: str) -> str:
-        """Variable name of a metric (``metric.seed`` for one named like an axis or ``done``)."""
+        """Variable name of a metric (``metric.seed`` for one named like an axis, ``done`` or a
+        mask)."""
         taken = {a.name for a in self.spec.axes} | {"done"}
-        return f"metric.{metric}" if metric in taken else metric
+        clash = metric in taken or metric.startswith(PRESENT)
+        return f"metric.{metric}" if clash else metric
 
 
 def _describe(spec: Mapping[str, Any]) -> str:
@@ -275,7 +340,8 @@ def open_dataset(out_dir: Path) -> Any:
     Returns
     -------
     xarray.Dataset
-        One variable per metric (NaN at unfinished points), ``done`` (1 at finished points).
+        One variable per metric (NaN at unfinished points), ``done`` (1 at finished points),
+        ``present.<metric>`` for a metric that some finished point lacks (1 where it has it).
 
     Raises
     ------

@@ -150,6 +150,35 @@ def test_store_group_catches_up_with_its_journal(tmp_path):
     assert ds["gain"].values[0, 0] == math.inf and np.isnan(ds["gain"].values[0, 1])
 
 
+def test_store_union_of_metric_sets(tmp_path):
+    """A later point with a metric the first lacks adds its variable; a point without a metric
+    is told apart from a metric that is NaN by the mask present.<metric>, also after a resume
+    whose group is behind its journal."""
+    spec = _spec()
+    store = SweepStore(tmp_path, spec)
+    points = [index for index, _ in iter_points(spec.axes)]
+    store.write(points[0], {"eps": 1.0, "gain": math.nan})
+    assert store.write(points[1], {"eps": 2.0, "extra": 5.0}) == 1  # new metric, no gain
+    # a point with a metric new to the store, journaled but not flushed (killed before)
+    store.write(points[2], {"eps": 3.0, "gain": 0.5, "late": -1.0}, flush=False)
+    again = SweepStore(tmp_path, spec)
+    assert again.finished() == {0, 1, 2}
+    again.flush()
+    ds = open_dataset(tmp_path)
+    row = ds.isel(alpha_1=0)
+    assert row["eps"].values.tolist() == [1.0, 2.0, 3.0]
+    assert np.isnan(row["gain"].values[0]) and np.isnan(row["gain"].values[1])
+    assert row["present.gain"].values.tolist() == [1, 0, 1]  # NaN metric vs missing metric
+    assert row["extra"].values[1] == 5.0 and row["present.extra"].values.tolist() == [0, 1, 0]
+    assert row["late"].values[2] == -1.0 and row["present.late"].values.tolist() == [0, 0, 1]
+    assert "present.eps" not in ds  # every finished point has it: no mask
+    assert sorted(again.partial()) == ["extra", "gain", "late"]
+    assert ds["present.gain"].values[1].tolist() == [0, 0, 0]  # unfinished points: 0
+    # a metric named like a mask does not clash with one
+    again.write(points[3], {"eps": 4.0, "present.gain": 7.0})
+    assert float(open_dataset(tmp_path)["metric.present.gain"].values[1, 0]) == 7.0
+
+
 def test_store_refuses_another_sweep(tmp_path):
     SweepStore(tmp_path, _spec()).write((0, 0), {"eps": 1.0})
     other = SweepSpec("quadrotor-climb", (parse_axis("alpha_1=0.5:2:2"), seed_axis(3)), {})
