@@ -34,6 +34,7 @@ __all__ = [
     "link_delays_s",
     "loop_controller_file",
     "quadrotor_loop",
+    "quadrotor_parts",
     "quadrotor_precompensator",
     "robot_loop",
     "runtime",
@@ -253,6 +254,60 @@ QUAD_GAINS: dict[str, str] = {"thesis": "quad", "grouped": "quad_grouped"}
 
 
 @lru_cache(maxsize=4)
+def quadrotor_parts(gains: str = "thesis") -> tuple[Any, ...]:
+    """The delay-independent parts of the quadrotor loop of gain set ``gains`` (cached).
+
+    ``K`` comes from the printed ``(k2, ρ, δρ)`` and ``G`` (eq. 5.10) from ``K`` and the lags;
+    the delays enter only through the basis ``(τ1, τ2)`` of ``z_1, z_2``, so every node timing
+    (T_s, r_p: the maps of docs/robustness.md) shares these parts and the costly exact
+    (sympy) inversion of :func:`quadrotor_precompensator` runs once per gain set, and once
+    per machine: its result is kept on disk, keyed by its inputs
+    (:func:`scenarios.design_cache.cached_arrays`), so the workers of a sweep and later runs
+    read it instead of computing it again.
+
+    Parameters
+    ----------
+    gains : str
+        A key of :data:`QUAD_GAINS` (checked by :func:`quadrotor_loop`).
+
+    Returns
+    -------
+    tuple
+        ``(op, lm, K, A_w, B_w, outputs)``: trim, linearization, feedback, precompensator.
+    """
+    from ground.controller.design.quadrotor import QuadrotorDesign
+    from plants.registry import get_plant
+
+    key = QUAD_GAINS[gains]
+    d = scenario_data()
+    plant = get_plant("quadrotor")
+    op = plant.trim(vx_m_s=float(d["quad_trim_vx"]), vz_m_s=0.0)
+    lm = plant.linearize(op)
+    params = [*d[f"{key}_k2"], d[f"{key}_rho"], d[f"{key}_delta_rho"]]
+    K = QuadrotorDesign(float(d["quad_trim_vx"]), 0.0).gains(params)[0]
+    lags = [float(v) for v in d["quad_T_lags"]]
+
+    def compute() -> dict[str, Array]:
+        A_w, B_w, outputs = quadrotor_precompensator(lm, K, lags)
+        out = {"A_w": A_w, "B_w": B_w}
+        for exps, (C, D) in outputs.items():
+            tag = "_".join(str(k) for k in exps)
+            out[f"C_{tag}"], out[f"D_{tag}"] = C, D
+        return out
+
+    from scenarios.design_cache import cached_arrays
+
+    inputs = {"A": lm.A, "B": lm.B, "C": lm.C, "L": lm.L, "K": K, "T_lags": np.asarray(lags)}
+    g = cached_arrays("quadrotor-G", quadrotor_precompensator, inputs, compute)
+    outputs = {
+        tuple(int(k) for k in name[2:].split("_")): (g[name], g["D" + name[1:]])
+        for name in sorted(g)
+        if name.startswith("C_")
+    }
+    return op, lm, K, g["A_w"], g["B_w"], outputs
+
+
+@lru_cache(maxsize=64)
 def quadrotor_loop(cfg: NodeConfig, gains: str = "thesis") -> LoopDesign:
     """The §5.4 quadrotor loop at the horizontal-cruise trim (see module docstring; cached).
 
@@ -274,16 +329,10 @@ def quadrotor_loop(cfg: NodeConfig, gains: str = "thesis") -> LoopDesign:
         For an unknown gain set, or a set designed for another total delay than the node's
         (``<prefix>_tau_s`` in the data file, where the set names one).
     """
-    from ground.controller.design.quadrotor import QuadrotorDesign
-    from plants.registry import get_plant
-
     if gains not in QUAD_GAINS:
         raise ValueError(f"unknown quadrotor gain set {gains!r}; known: {', '.join(QUAD_GAINS)}")
     key = QUAD_GAINS[gains]
     d = scenario_data()
-    plant = get_plant("quadrotor")
-    op = plant.trim(vx_m_s=float(d["quad_trim_vx"]), vz_m_s=0.0)
-    lm = plant.linearize(op)
     tau_u, tau_psi = link_delays_s(cfg)
     designed_s = d.get(f"{key}_tau_s")
     if designed_s is not None and abs(float(designed_s) - (tau_u + tau_psi)) > 1e-9:
@@ -291,9 +340,7 @@ def quadrotor_loop(cfg: NodeConfig, gains: str = "thesis") -> LoopDesign:
             f"gain set {gains!r} was designed for tau1 + tau2 = {float(designed_s):g} s, the node "
             f"{cfg.node_name!r} has {tau_u + tau_psi:g} s"
         )
-    params = [*d[f"{key}_k2"], d[f"{key}_rho"], d[f"{key}_delta_rho"]]
-    K = QuadrotorDesign(float(d["quad_trim_vx"]), 0.0).gains(params)[0]
-    A_w, B_w, outputs = quadrotor_precompensator(lm, K, list(d["quad_T_lags"]))
+    op, lm, K, A_w, B_w, outputs = quadrotor_parts(gains)
     return LoopDesign(
         plant="quadrotor",
         op=op,
