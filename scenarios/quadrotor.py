@@ -42,6 +42,7 @@ from scenarios.estimation import (
     noisy_factory,
     sensor_model,
 )
+from scenarios.maps import climb_j_tilde, tracking_windows, with_link_timing
 from scenarios.registry import ScenarioOptions, ScenarioResult
 
 __all__ = ["CLIMB_NODES", "quadrotor_climb", "quadrotor_command", "quadrotor_contours"]
@@ -101,6 +102,8 @@ def quadrotor_climb(
     link: str | None = None,
     estimator: str | None = None,
     groups: str | None = None,
+    slot_s: float | None = None,
+    repeats: float | None = None,
 ) -> ScenarioResult:
     """Climbing manoeuvre of §5.4 (Figs 5.1–5.8) end to end.
 
@@ -131,6 +134,13 @@ def quadrotor_climb(
         thesis layout) or ``"one"`` (``firmware/config/quadrotor-grouped.toml`` and its own
         controller gains). The emulated firmware only: a board bridge (``node_factory``) runs
         the image of its own description.
+    slot_s : float, optional
+        T_s of the transmission scheme, in s, instead of the node description's
+        (:func:`scenarios.common.with_link_timing`): the delays τ = 3(n_g + 1)T_s change and the
+        controller's delay basis with them (the gains stay those of ``groups``); the plant step
+        is then the node tick T_s/r_p.
+    repeats : float, optional
+        r_p (an integer >= 2) instead of the node description's; as ``slot_s``.
 
     Returns
     -------
@@ -156,9 +166,15 @@ def quadrotor_climb(
         raise ValueError("--groups one runs the emulated firmware only (not a board image)")
     node_name, gains = CLIMB_NODES[layout]
     cfg = load_node_config(node_name)
+    retimed = slot_s is not None or repeats is not None
+    if retimed:
+        if opts.node_factory is not None:
+            raise ValueError("--slot-s and --repeats run the emulated firmware only")
+        cfg = with_link_timing(cfg, slot_s, repeats)
     loop = quadrotor_loop(cfg, gains)
     T = float(d["quad_duration"]) if duration_s is None else float(duration_s)
-    dt = float(d["quad_dt"])
+    # the plant step is the node tick (actuators change only at ticks; data file: quad_dt)
+    dt = cfg.sub_s if retimed else float(d["quad_dt"])
     plant = get_plant("quadrotor")
     a = np.asarray(d["quad_alpha"] if alpha is None else alpha, dtype=float)
     omega = quadrotor_command(a, d)
@@ -210,6 +226,7 @@ def quadrotor_climb(
     # loop follows through h_i and τ1; with α = 0 it is the disturbance's effect alone.
     cmd = np.array([omega(float(t)) for t in res.t])
     track = res.x[:, 1:3] - loop.op.x[1:3] - cmd
+    ref0 = ref if not np.any(b) else linear_reference(loop, omega, T, dt)
     metrics = {
         "scenario": "quadrotor-climb",
         "thesis": "§5.4, Figs 5.1-5.8",
@@ -228,6 +245,9 @@ def quadrotor_climb(
         "max_abs_vx_error_vs_linear_m_s": float(np.abs(res.x[:, 1] - x_lin[:, 1]).max()),
         "max_abs_vz_error_vs_linear_m_s": float(np.abs(res.x[:, 2] - x_lin[:, 2]).max()),
         "tracking_rms_error_m_s": np.sqrt(np.mean(track**2, axis=0)).tolist(),
+        "tracking_max_abs_error_m_s": tracking_windows(res.t, track, T),
+        "link_timing": {"slot_s": cfg.slot_s, "repeats": cfg.repeats},
+        "J_tilde_pct": climb_j_tilde(res.t, res.x[:, 1:3], ref0.x[:, 1:3], loop.op.x[1:3]),
         "delays": delays,
         "run": run_stats(run),
         **estimation_metrics(res, x_lin, delays, kind, stage, sensor_noise, quantize, link),

@@ -7,6 +7,7 @@ The implementations are imported when a scenario runs, not here, so that listing
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -117,6 +118,19 @@ def _check_groups(value: str) -> str | None:
     return None if value in CLIMB_NODES else f"--groups must be one of {', '.join(CLIMB_NODES)}"
 
 
+def _check_slot(value: float) -> str | None:
+    from scenarios.maps import SLOT_MAX_S
+
+    ok = math.isfinite(value) and 0.0 < value <= SLOT_MAX_S
+    return None if ok else f"--slot-s must be in (0, {SLOT_MAX_S:g}] s"
+
+
+def _check_repeats(value: int) -> str | None:
+    from scenarios.maps import REPEATS_MAX
+
+    return None if 2 <= value <= REPEATS_MAX else f"--repeats must be in [2, {REPEATS_MAX}]"
+
+
 def _positive(value: float) -> str | None:
     return None if value > 0 else "--psi-r must be > 0"
 
@@ -162,6 +176,19 @@ register_scenario(
                 float,
                 "Air-velocity bound beta_2, in m/s (default 0.1).",
                 _non_negative("--beta-2"),
+            ),
+            ExtraOption(
+                "slot_s",
+                float,
+                "T_s of the transmission scheme, in s (default the node description's, 0.01); "
+                "the controller's delays follow.",
+                _check_slot,
+            ),
+            ExtraOption(
+                "repeats",
+                int,
+                "r_p, copies of each slot (default the node description's, 2).",
+                _check_repeats,
             ),
         ),
         board=True,

@@ -278,19 +278,41 @@ def point_call(
     return options, extra
 
 
-def check_pairs(values: Mapping[str, tuple[float, ...]]) -> None:
-    """Check the hardest pair of swept ``loss_rate`` and ``burst_frames`` (highest loss, shortest
-    bursts: ``p_gb`` grows with the loss and falls with the burst length).
+def check_pairs(
+    values: Mapping[str, tuple[float, ...]],
+    scenario: Scenario | None = None,
+    fixed: Mapping[str, float] | None = None,
+) -> None:
+    """Check the parameters that are only valid together, before any point runs.
+
+    * ``loss_rate`` and ``burst_frames``: the hardest pair (highest loss, shortest bursts:
+      ``p_gb`` grows with the loss and falls with the burst length);
+    * ``slot_s`` and ``repeats`` (T_s, r_p): every combination of their swept or fixed values,
+      the other one at the scenario's node description, must be a whole number of firmware
+      ticks divisible by r_p (:func:`scenarios.maps.check_link_timing`).
 
     Parameters
     ----------
     values : mapping
         ``{name: values}`` of the swept parameters.
+    scenario : Scenario, optional
+        The swept scenario (its plant's node description gives the defaults of T_s, r_p).
+    fixed : mapping, optional
+        The fixed settings (``--set``).
 
     Raises
     ------
     ValueError
-        If that pair is not a valid chain (:func:`gilbert_elliott`).
+        If a Gilbert–Elliott pair is not a valid chain (:func:`gilbert_elliott`) or a (T_s, r_p)
+        pair cannot run.
     """
     if "loss_rate" in values and "burst_frames" in values:
         gilbert_elliott(max(values["loss_rate"]), min(values["burst_frames"]))
+    given: dict[str, tuple[float, ...]] = {k: (float(v),) for k, v in (fixed or {}).items()}
+    given.update(values)
+    if scenario is not None and {"slot_s", "repeats"} & set(given):
+        from scenarios.maps import check_link_grid
+
+        msg = check_link_grid(scenario.plant, given.get("slot_s"), given.get("repeats"))
+        if msg:
+            raise ValueError(msg)
