@@ -27,6 +27,7 @@ __all__ = [
     "check_link_grid",
     "check_link_timing",
     "climb_j_tilde",
+    "plant_step_s",
     "tracking_windows",
     "with_link_timing",
 ]
@@ -127,6 +128,36 @@ def with_link_timing(
     if msg:
         raise ValueError(msg)
     return dataclasses.replace(cfg, slot_s=new_slot, repeats=int(new_rep))
+
+
+def plant_step_s(sub_s: float, hold_s: float, tick_hz: int) -> float:
+    """The plant step of a retimed node: the longest step that divides the node tick and the
+    hold of the random air (:func:`plants.disturbances.quadrotor_random_air` needs whole steps
+    per level), counted in firmware ticks (both are whole numbers of them).
+
+    Parameters
+    ----------
+    sub_s : float
+        Node tick T_s / r_p, in s.
+    hold_s : float
+        Hold of each random air level, in s.
+    tick_hz : int
+        Firmware time base.
+
+    Returns
+    -------
+    float
+        ``gcd(sub, hold) / tick_hz`` in s (the node tick itself for the thesis's 5 ms and 0.1 s).
+
+    Examples
+    --------
+    >>> plant_step_s(0.005, 0.1, 250_000), plant_step_s(0.0024, 0.1, 250_000)
+    (0.005, 0.0008)
+    """
+    sub, hold = round(sub_s * tick_hz), round(hold_s * tick_hz)
+    if abs(hold_s * tick_hz - hold) > 1e-9 * hold:
+        return sub_s  # a hold finer than the ticks: the disturbance module decides
+    return math.gcd(sub, hold) / tick_hz
 
 
 def climb_j_tilde(t_s: Array, y: Array, dy0: Array, y_bar: Array) -> float | None:

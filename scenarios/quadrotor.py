@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +43,7 @@ from scenarios.estimation import (
     noisy_factory,
     sensor_model,
 )
-from scenarios.maps import climb_j_tilde, tracking_windows, with_link_timing
+from scenarios.maps import climb_j_tilde, plant_step_s, tracking_windows, with_link_timing
 from scenarios.registry import ScenarioOptions, ScenarioResult
 
 __all__ = ["CLIMB_NODES", "quadrotor_climb", "quadrotor_command", "quadrotor_contours"]
@@ -138,7 +139,8 @@ def quadrotor_climb(
         T_s of the transmission scheme, in s, instead of the node description's
         (:func:`scenarios.common.with_link_timing`): the delays τ = 3(n_g + 1)T_s change and the
         controller's delay basis with them (the gains stay those of ``groups``); the plant step
-        is then the node tick T_s/r_p.
+        is then the node tick T_s/r_p, or its largest divisor that divides the random air's
+        hold (:func:`scenarios.maps.plant_step_s`), also the linear reference's tick.
     repeats : float, optional
         r_p (an integer >= 2) instead of the node description's; as ``slot_s``.
 
@@ -173,9 +175,11 @@ def quadrotor_climb(
         cfg = with_link_timing(cfg, slot_s, repeats)
     loop = quadrotor_loop(cfg, gains)
     T = float(d["quad_duration"]) if duration_s is None else float(duration_s)
-    # the plant step is the node tick (actuators change only at ticks; data file: quad_dt)
-    dt = cfg.sub_s if retimed else float(d["quad_dt"])
     plant = get_plant("quadrotor")
+    # the plant step is the node tick (actuators change only at ticks; data file: quad_dt), or
+    # a divisor of it that also divides the random air's hold
+    hold_s = float(plant.params["xi_hold"])
+    dt = plant_step_s(cfg.sub_s, hold_s, cfg.tick_hz) if retimed else float(d["quad_dt"])
     a = np.asarray(d["quad_alpha"] if alpha is None else alpha, dtype=float)
     omega = quadrotor_command(a, d)
     xi_sig = quadrotor_random_air(plant.params, seed, T + dt, dt)
@@ -226,7 +230,7 @@ def quadrotor_climb(
     # loop follows through h_i and τ1; with α = 0 it is the disturbance's effect alone.
     cmd = np.array([omega(float(t)) for t in res.t])
     track = res.x[:, 1:3] - loop.op.x[1:3] - cmd
-    ref0 = ref if not np.any(b) else linear_reference(loop, omega, T, dt)
+    dv0 = ref.x[:, 1:3] if not np.any(b) else _velocities_without_air(cfg, gains, tuple(a), T, dt)
     metrics = {
         "scenario": "quadrotor-climb",
         "thesis": "§5.4, Figs 5.1-5.8",
@@ -247,7 +251,7 @@ def quadrotor_climb(
         "tracking_rms_error_m_s": np.sqrt(np.mean(track**2, axis=0)).tolist(),
         "tracking_max_abs_error_m_s": tracking_windows(res.t, track, T),
         "link_timing": {"slot_s": cfg.slot_s, "repeats": cfg.repeats},
-        "J_tilde_pct": climb_j_tilde(res.t, res.x[:, 1:3], ref0.x[:, 1:3], loop.op.x[1:3]),
+        "J_tilde_pct": climb_j_tilde(res.t, res.x[:, 1:3], dv0, loop.op.x[1:3]),
         "delays": delays,
         "run": run_stats(run),
         **estimation_metrics(res, x_lin, delays, kind, stage, sensor_noise, quantize, link),
@@ -295,6 +299,24 @@ def quadrotor_climb(
             cols[n] = res.xi[:, i]
         write_run(out_dir, metrics, arrays, cols)
     return result(metrics, table, out_dir)
+
+
+@lru_cache(maxsize=16)
+def _velocities_without_air(
+    cfg: Any, gains: str, alpha: tuple[float, ...], duration_s: float, dt_s: float
+) -> Array:
+    """``δv_x, δv_z`` of the linear loop without disturbance (J̃'s reference, §6.4.1).
+
+    It depends on the loop, the command and the time grid only, not on the seed or β: cached,
+    so a sweep over seeds, disturbances or links computes it once per worker.
+    """
+    from scenarios.controllers import quadrotor_loop
+
+    loop = quadrotor_loop(cfg, gains)
+    omega = quadrotor_command(np.asarray(alpha), scenario_data())
+    dv = linear_reference(loop, omega, duration_s, dt_s).x[:, 1:3].copy()
+    dv.flags.writeable = False
+    return dv
 
 
 def _quadrotor_figures(out_dir: Path, res: Any, x_lin: Array, run: LoopRun) -> None:

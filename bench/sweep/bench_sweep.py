@@ -5,7 +5,8 @@ command amplitudes, thesis duration 7 s, seed 1), run through the command line i
 process per worker count, so that each figure includes the cluster start-up and one loop design
 per worker process. Prints the wall time of each, their ratio (acceptance: 2 workers <= 0.6 x
 1 worker), the CPU seconds of the whole run (the command, its Dask nanny and worker processes:
-``resource.getrusage(RUSAGE_CHILDREN)``, user + system, around it), the 1-min load average before
+``resource.getrusage(RUSAGE_CHILDREN)``, user + system, around it; and its split between the
+command itself and its workers, from the command's ``cpu_s``), the 1-min load average before
 and after each run (the machine is shared), and checks that both stores hold the same values.
 With ``--warmup`` one `wnc sim quadrotor-climb` runs first (unmeasured), so that neither timed
 run pays the first reading of the files and libraries from disk.
@@ -38,15 +39,21 @@ def _run(workers: int, out: Path) -> dict[str, float]:
     ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     cmd = [str(wnc), "sweep", "quadrotor-climb", *GRID, "--workers", str(workers), "--out"]
-    subprocess.run([*cmd, str(out), "--json"], check=True, stdout=subprocess.DEVNULL)
+    proc = subprocess.run(
+        [*cmd, str(out), "--json"], check=True, stdout=subprocess.PIPE, text=True
+    )
     wall = time.perf_counter() - t0
     ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    split = json.loads(proc.stdout)["cpu_s"]
     return {
         "workers": workers,
         "wall_s": wall,
         # every process of the run (the nanny and worker processes are the command's children,
         # waited for before it exits, so their time is in its children's total)
         "cpu_s": (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
+        # of which the command itself (client, scheduler, store) and its workers
+        "client_cpu_s": split["client"],
+        "workers_cpu_s": split["workers"],
         "load_before": load0,
         "load_after": os.getloadavg()[0],
     }
@@ -90,7 +97,8 @@ def main() -> None:
     for r in rows:
         print(
             f"{r['workers']} worker(s): {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU "
-            f"(load {r['load_before']:.2f} -> {r['load_after']:.2f})"
+            f"(client {r['client_cpu_s']:.1f} s, workers {r['workers_cpu_s']:.1f} s; "
+            f"load {r['load_before']:.2f} -> {r['load_after']:.2f})"
         )
     print(
         f"ratio {counts[-1]} / {counts[0]} workers: {result['ratio_last_to_first']:.2f}; "

@@ -227,6 +227,7 @@ def run_command(
         "resumed": run.skipped,
         "run": len(run.written),
         "wall_s": run.wall_s,
+        "cpu_s": _cpu_s(),
         "store": str(out_dir / "sweep.zarr"),
     }
     if run.partial:
@@ -243,6 +244,18 @@ def run_command(
         f"sweep {scenario_name}: {run.total} points ({run.skipped} already stored, "
         f"{len(run.written)} run) in {run.wall_s:.1f} s; results in {summary['store']}"
     )
+
+
+def _cpu_s() -> dict[str, float]:
+    """CPU seconds (user + system) of this process (the client: scheduler, store, progress) and
+    of its waited-for children (the local cluster's workers; 0 with ``--scheduler``)."""
+    import resource
+
+    def total(who: int) -> float:
+        ru = resource.getrusage(who)
+        return ru.ru_utime + ru.ru_stime
+
+    return {"client": total(resource.RUSAGE_SELF), "workers": total(resource.RUSAGE_CHILDREN)}
 
 
 def _command(scenario: Any) -> Callable[..., None]:

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+import xarray as xr
 from typer.testing import CliRunner
 
 from ground.cli.main import app
@@ -15,6 +16,7 @@ from ground.protocol.node_config import load_node_config
 from scenarios import get_scenario
 from scenarios.controllers import link_delays_s, scenario_data
 from scenarios.maps import check_link_timing, climb_j_tilde, tracking_windows, with_link_timing
+from scenarios.sweep.contours import compare
 from scenarios.sweep.grid import parse_axis
 from scenarios.sweep.params import check_pairs
 from scenarios.sweep.task import run_point
@@ -118,3 +120,32 @@ def test_big_contour_grids_contain_the_small_ones(key, big):
     small = [float(v) for v in scenario_data()[key]]
     values = parse_axis(big).values
     assert all(v in values for v in small), (small, values)
+
+
+def _big(kind: str, values: tuple[float, ...], eps1) -> xr.Dataset:
+    dims = (f"{kind}_1", f"{kind}_2")
+    shape = (len(values), len(values))
+    return xr.Dataset(
+        {
+            "eps1_vx_printed_pct": (dims, eps1),
+            "eps2_vz_printed_pct": (dims, np.zeros(shape)),
+            "done": (dims, np.ones(shape, dtype=np.int8)),
+        },
+        coords={d: np.asarray(values) for d in dims},
+    )
+
+
+def test_contours_compare_finds_equal_missing_and_different():
+    big_v = parse_axis("beta_1=0:1:21").values
+    e1 = np.add.outer(np.arange(21.0), 100.0 * np.arange(21.0))  # [beta_1, beta_2]
+    small_grid = [0.0, 0.5, 1.0]
+    rows = [[float(e1[big_v.index(v1), big_v.index(v2)]) for v1 in small_grid] for v2 in small_grid]
+    small = {"grid_m_s": small_grid, "eps1_printed_pct": rows, "eps2_printed_pct": [[0.0] * 3] * 3}
+    res = compare({"beta": small}, {"beta": _big("beta", big_v, e1)})
+    assert res["compared"] == res["equal"] == 18 and not res["mismatches"]
+    rows[2][0] = np.nextafter(rows[2][0], np.inf)  # one ulp off at beta_1 = 0, beta_2 = 1
+    res = compare({"beta": small}, {"beta": _big("beta", big_v, e1)})
+    assert res["equal"] == 17
+    assert res["mismatches"][0]["beta_1"] == 0.0 and res["mismatches"][0]["beta_2"] == 1.0
+    off = {**small, "grid_m_s": [0.0, 0.5, 0.3]}  # 0.3 is no value of the big grid
+    assert len(compare({"beta": off}, {"beta": _big("beta", big_v, e1)})["missing"]) == 10
