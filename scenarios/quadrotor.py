@@ -136,7 +136,9 @@ def quadrotor_climb(
         controller gains). The emulated firmware only: a board bridge (``node_factory``) runs
         the image of its own description.
     slot_s : float, optional
-        T_s of the transmission scheme, in s, instead of the node description's
+        T_s, in s, instead of the node description's; with the scheme on only the
+        description's own value (the emulated firmware has T_s and r_p compiled in), so another
+        value needs ``scheme`` off
         (:func:`scenarios.common.with_link_timing`): the delays τ = 3(n_g + 1)T_s change and the
         controller's delay basis with them (the gains stay those of ``groups``); the plant step
         is then the node tick T_s/r_p, or its largest divisor that divides the random air's
@@ -172,7 +174,17 @@ def quadrotor_climb(
     if retimed:
         if opts.node_factory is not None:
             raise ValueError("--slot-s and --repeats run the emulated firmware only")
+        own = cfg
         cfg = with_link_timing(cfg, slot_s, repeats)
+        if opts.scheme and (cfg.slot_s, cfg.repeats) != (own.slot_s, own.repeats):
+            # The emulated firmware is the host build of firmware/app for the node description:
+            # T_s and r_p are compile-time constants of it (WNC_APP_SLOT_TICKS, _REPEATS), so a
+            # plant side at another timing would not be the firmware that `make build` made.
+            raise ValueError(
+                f"--slot-s/--repeats: the emulated firmware is built for T_s = {own.slot_s:g} s, "
+                f"r_p = {own.repeats} (firmware/config/{node_name}.toml); another timing runs "
+                "with --no-scheme (the baseline) only"
+            )
     loop = quadrotor_loop(cfg, gains)
     T = float(d["quad_duration"]) if duration_s is None else float(duration_s)
     plant = get_plant("quadrotor")

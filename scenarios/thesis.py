@@ -180,14 +180,16 @@ register_scenario(
             ExtraOption(
                 "slot_s",
                 float,
-                "T_s of the transmission scheme, in s (default the node description's, 0.01); "
-                "the controller's delays follow.",
+                "T_s of the link, in s (default the node description's, 0.01; another value "
+                "with --no-scheme only: the emulated firmware has it compiled in); the "
+                "controller's delays follow.",
                 _check_slot,
             ),
             ExtraOption(
                 "repeats",
                 int,
-                "r_p, copies of each slot (default the node description's, 2).",
+                "r_p, copies of each slot (default the node description's, 2; another value "
+                "with --no-scheme only).",
                 _check_repeats,
             ),
         ),

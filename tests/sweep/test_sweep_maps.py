@@ -68,19 +68,23 @@ def test_cli_bad_link_timing_one_sentence(tmp_path):
 
 def test_climb_follows_link_timing():
     """The node's own (T_s, r_p) given explicitly is the default run bit for bit; another pair
-    changes the controller's delays and the plant step (the node tick)."""
+    changes the controller's delays and the plant step (the node tick) of the baseline, and is
+    refused with the scheme on (the emulated firmware has T_s, r_p compiled in)."""
     short = {"duration_s": 0.3}
     base = run_point("quadrotor-climb", short)
     same = run_point("quadrotor-climb", {**short, "slot_s": 0.01, "repeats": 2})
     diff = [k for k in base if k in same and not _same(base[k], same[k])]
     assert not diff and set(base) == set(same)
-    slow = run_point("quadrotor-climb", {**short, "slot_s": 0.02, "repeats": 4})
+    assert base["delays.uplink.nominal_end_to_end_s"] == pytest.approx(0.21, abs=1e-12)
+    slow = run_point("quadrotor-climb", {**short, "slot_s": 0.02, "repeats": 4, "scheme": 0})
     assert slow["link_timing.slot_s"] == 0.02 and slow["link_timing.repeats"] == 4
     assert slow["controller.tau1_s"] == pytest.approx(0.18, abs=1e-12)
     assert slow["controller.tau2_s"] == pytest.approx(0.42, abs=1e-12)
     assert slow["dt_s"] == 0.005  # 0.02 / 4
-    assert slow["delays.uplink.nominal_end_to_end_s"] == pytest.approx(0.42, abs=1e-12)
-    assert base["delays.uplink.nominal_end_to_end_s"] == pytest.approx(0.21, abs=1e-12)
+    odd = run_point("quadrotor-climb", {**short, "slot_s": 0.0048, "scheme": 0})
+    assert odd["dt_s"] == 0.0008  # divides the tick 2.4 ms and the air's 0.1 s hold
+    with pytest.raises(ValueError, match=r"built for T_s = 0\.01 s, r_p = 2"):
+        run_point("quadrotor-climb", {**short, "slot_s": 0.02, "repeats": 4})
 
 
 def _same(a: float, b: float) -> bool:
