@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from scenarios.sweep.grid import iter_points, shape
-from scenarios.sweep.store import FLUSH_S, STORE, SweepSpec, SweepStore
+from scenarios.sweep.store import FLUSH_S, STORE, SweepSpec, SweepStore, flush_interval_s
 
 __all__ = ["Progress", "SweepRun", "default_workers", "plan", "run_sweep"]
 
@@ -246,6 +246,7 @@ def run_sweep(
             futures[fut.key] = (index, flat)
             submitted.append(fut)
         started = last_flush = time.perf_counter()
+        wait_s = FLUSH_S
         pending = as_completed(submitted)
         restore = _quiet_on_sigint()
         try:
@@ -255,14 +256,16 @@ def run_sweep(
                     metrics = fut.result()
                 except ValueError as exc:
                     raise ValueError(f"point {_describe_point(points[index])}: {exc}") from None
-                # Finished once journaled; the zarr group follows at most FLUSH_S later (and at
+                # Finished once journaled; the zarr group follows FLUSH_S or more later (and at
                 # every exit, below): rewriting it per point would cost the client as much as a
                 # worker's point.
                 run.added += store.write(index, metrics, flush=False)
                 run.written.append(flat)
-                if time.perf_counter() - last_flush >= FLUSH_S:
+                if time.perf_counter() - last_flush >= wait_s:
+                    t_flush = time.perf_counter()
                     store.flush()
                     last_flush = time.perf_counter()
+                    wait_s = flush_interval_s(last_flush - t_flush)
                 if progress is not None:
                     n = len(run.written)
                     rate = (time.perf_counter() - started) / n

@@ -10,10 +10,11 @@ and without trusting a half-written one.
 
 The journal is the record; the zarr group is its labelled array form, rewritten from it (one
 chunk per variable: a write per variable, not per variable and point) when :meth:`SweepStore.flush`
-is called: by :meth:`SweepStore.write` unless told not to, and by the runner at most every
-:data:`FLUSH_S` and at every exit. (A chunk per point made every point cost one zarr write per
-metric, ~0.45 s of the client's CPU for the quadrotor's 139 metrics, as much as the point's own
-co-simulation: the client, not the workers, set the pace of a sweep.) A store whose group is
+is called: by :meth:`SweepStore.write` unless told not to, and by the runner every
+:data:`FLUSH_S` or more (:func:`flush_interval_s`) and at every exit. (A chunk per point made
+every point cost one zarr write per metric, ~0.45 s of the client's CPU for the quadrotor's 139
+metrics, as much as the point's own co-simulation: the client, not the workers, set the pace of a
+sweep.) A store whose group is
 behind its journal (killed between flushes) is brought up to date by ``--resume``.
 
 The store is created (in a temporary folder, then renamed) when the first point has finished,
@@ -40,7 +41,15 @@ import numpy as np
 
 from scenarios.sweep.grid import Axis, shape
 
-__all__ = ["JOURNAL", "PRESENT", "STORE", "SweepSpec", "SweepStore", "open_dataset"]
+__all__ = [
+    "JOURNAL",
+    "PRESENT",
+    "STORE",
+    "SweepSpec",
+    "SweepStore",
+    "flush_interval_s",
+    "open_dataset",
+]
 
 #: The zarr group inside the output folder.
 STORE = "sweep.zarr"
@@ -51,9 +60,36 @@ JOURNAL = "points.jsonl"
 FORMAT = 2
 #: Prefix of the mask of a variable that some finished point lacks (:meth:`SweepStore.flush`).
 PRESENT = "present."
-#: Longest interval, in s, between two rewrites of the zarr group by :func:`run_sweep
-#: <scenarios.sweep.runner.run_sweep>` while points arrive.
+#: Shortest interval, in s, between two rewrites of the zarr group by :func:`run_sweep
+#: <scenarios.sweep.runner.run_sweep>` while points arrive (longer if a flush is slow:
+#: :func:`flush_interval_s`).
 FLUSH_S = 10.0
+#: The zarr group is rewritten at most this fraction of the time: a flush that took ``d`` s waits
+#: at least ``d / FLUSH_SHARE`` for the next one (on a loaded machine a flush of the quadrotor's
+#: ~150 variables took 0.5 s: every 10 s, the client spent 5 % of a core on it, 80 s of CPU in
+#: a 27-minute sweep).
+FLUSH_SHARE = 0.02
+
+
+def flush_interval_s(last_flush_s: float) -> float:
+    """Seconds until the next rewrite of the group after one that took ``last_flush_s``.
+
+    Parameters
+    ----------
+    last_flush_s : float
+        Wall time of the last flush, in s.
+
+    Returns
+    -------
+    float
+        ``max(FLUSH_S, last_flush_s / FLUSH_SHARE)``.
+
+    Examples
+    --------
+    >>> flush_interval_s(0.05), flush_interval_s(0.5)
+    (10.0, 25.0)
+    """
+    return max(FLUSH_S, last_flush_s / FLUSH_SHARE)
 
 
 @dataclass(frozen=True)

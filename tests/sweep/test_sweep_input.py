@@ -15,7 +15,15 @@ from ground.cli.main import app
 from scenarios import get_scenario
 from scenarios.sweep.grid import iter_points, parse_axis, seed_axis
 from scenarios.sweep.params import check_values, point_call
-from scenarios.sweep.store import JOURNAL, STORE, SweepSpec, SweepStore, open_dataset
+from scenarios.sweep.store import (
+    FLUSH_S,
+    JOURNAL,
+    STORE,
+    SweepSpec,
+    SweepStore,
+    flush_interval_s,
+    open_dataset,
+)
 from scenarios.sweep.task import flatten_metrics
 
 
@@ -177,6 +185,12 @@ def test_store_union_of_metric_sets(tmp_path):
     # a metric named like a mask does not clash with one
     again.write(points[3], {"eps": 4.0, "present.gain": 7.0})
     assert float(open_dataset(tmp_path)["metric.present.gain"].values[1, 0]) == 7.0
+
+
+def test_flush_interval_bounds_the_group_share():
+    assert flush_interval_s(0.0) == FLUSH_S == 10.0
+    assert flush_interval_s(0.5) == pytest.approx(25.0)  # 0.5 s per flush: at most 2 %
+    assert flush_interval_s(2.0) == pytest.approx(100.0)
 
 
 def test_store_refuses_another_sweep(tmp_path):
