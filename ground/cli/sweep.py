@@ -108,7 +108,7 @@ def build_spec(scenario_name: str, grid: list[str], seeds: int | None, settings:
         check_values(scenario, name, (value,), fixed)
     for axis in axes:
         check_values(scenario, axis.name, axis.values, fixed, names)
-    check_pairs({a.name: a.values for a in axes})
+    check_pairs({a.name: a.values for a in axes}, scenario, fixed)
     return SweepSpec(scenario.name, tuple(axes), fixed)
 
 
@@ -227,11 +227,14 @@ def run_command(
         "resumed": run.skipped,
         "run": len(run.written),
         "wall_s": run.wall_s,
+        "cpu_s": _cpu_s(),
         "store": str(out_dir / "sweep.zarr"),
     }
-    if run.dropped:
+    if run.partial:
+        summary["partial_metrics"] = len(run.partial)
         typer.echo(
-            f"warning: {run.dropped} metric values had no variable in the store (dropped)",
+            f"note: {len(run.partial)} metrics are missing at some points (e.g. "
+            f"{run.partial[0]}); the store's present.<metric> marks where each one exists",
             err=True,
         )
     if as_json:
@@ -241,6 +244,18 @@ def run_command(
         f"sweep {scenario_name}: {run.total} points ({run.skipped} already stored, "
         f"{len(run.written)} run) in {run.wall_s:.1f} s; results in {summary['store']}"
     )
+
+
+def _cpu_s() -> dict[str, float]:
+    """CPU seconds (user + system) of this process (the client: scheduler, store, progress) and
+    of its waited-for children (the local cluster's workers; 0 with ``--scheduler``)."""
+    import resource
+
+    def total(who: int) -> float:
+        ru = resource.getrusage(who)
+        return ru.ru_utime + ru.ru_stime
+
+    return {"client": total(resource.RUSAGE_SELF), "workers": total(resource.RUSAGE_CHILDREN)}
 
 
 def _command(scenario: Any) -> Callable[..., None]:
