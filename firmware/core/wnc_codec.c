@@ -56,6 +56,9 @@ WNC_STATIC_ASSERT(WNC_MAX_PAYLOAD_LEN >= WNC_DONE_PAYLOAD_LEN, max_payload_done)
 WNC_STATIC_ASSERT(WNC_MAVLINK_STX == MAVLINK_STX, stx);
 WNC_STATIC_ASSERT(sizeof(float) == 4, float_is_ieee754_single);
 WNC_STATIC_ASSERT(WNC_FRAME_MAX_LEN <= 255, frame_fits_uint8_index);
+/* No padding inside wnc_frame_t before its last field (on_frame() clears only its tail). */
+WNC_STATIC_ASSERT(offsetof(wnc_frame_t, compid) ==
+                      offsetof(wnc_frame_t, value) + 4u * WNC_MAX_GROUP + 8u, frame_unpadded);
 
 /* Wire layout, checked against the generated structs (field order = wire order, no padding).
  * The three messages share one shape, which keeps the framer small (flash is the atmega328p's
@@ -215,7 +218,8 @@ static int encode(const wnc_frame_t *f, uint8_t incompat, uint8_t *buf, size_t c
         return WNC_E_ARG;
     }
     kind = f->kind;
-    memset(payload, 0, sizeof payload);
+    /* No clearing of `payload`: every kind writes each of its bytes below plen (cycle, its
+     * uint8 fields and its values), and nothing past plen is read. */
     put_u32(&payload[OFF_CYCLE], f->cycle);
     if (kind == (uint8_t)WNC_FRAME_DONE) {
         p = &payload[DONE_BASE];
@@ -365,15 +369,16 @@ static int signature_check(const wnc_dec_t *d, uint8_t plen, uint64_t *ts)
     return (int)sg->n_streams;
 }
 
-/* Record an accepted signed frame of stream `idx` (from signature_check()) with timestamp ts. */
-static void signature_commit(wnc_dec_t *d, uint8_t plen, int idx, uint64_t ts)
+/* Record an accepted signed frame of stream `idx` (from signature_check()) with timestamp ts;
+ * link_id is the frame's signature link id (read before on_frame() zero-extends the payload). */
+static void signature_commit(wnc_dec_t *d, uint8_t link_id, int idx, uint64_t ts)
 {
     wnc_signing_t *sg = d->signing;
     wnc_sign_stream_t *st = &sg->stream[idx];
     if ((uint8_t)idx == sg->n_streams) {
         st->sysid = d->buf[HDR_SYSID];
         st->compid = d->buf[HDR_COMPID];
-        st->link_id = d->buf[WNC_MAVLINK_HEADER_LEN + plen + 2u];
+        st->link_id = link_id;
         sg->n_streams++;
     }
     st->timestamp = ts;
@@ -438,7 +443,7 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
     uint32_t msgid = msgid_of(d->buf);
     /* A WNC id (on_header() checked it): the frame kind is the id's offset. */
     const uint8_t kind = (uint8_t)(msgid - WNC_MSG_ID_SLOT);
-    uint8_t p[WNC_MAX_PAYLOAD_LEN];
+    uint8_t *const p = &d->buf[WNC_MAVLINK_HEADER_LEN]; /* the payload, in place */
     uint16_t crc = frame_crc(d->buf, plen, msg_crc_extra(kind));
     uint16_t rx_crc;
     const uint8_t *q;
@@ -453,6 +458,7 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
     const int is_signed = (d->buf[HDR_INCOMPAT] & INCOMPAT_SIGNED) != 0u;
     uint64_t ts = 0u;
     int stream = -1;
+    uint8_t sig_link;
 #endif
     d->state = (uint8_t)ST_IDLE;
     rx_crc = (uint16_t)((uint16_t)d->buf[WNC_MAVLINK_HEADER_LEN + plen] |
@@ -470,9 +476,12 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
         return WNC_REJ_SIGNATURE;
     }
 #endif
-    /* Zero-extend the (possibly truncated) payload, check the fields, then fill *out. */
-    memset(p, 0, sizeof p);
-    memcpy(p, &d->buf[WNC_MAVLINK_HEADER_LEN], plen);
+    /* Zero-extend the (possibly truncated) payload in place, over the CRC bytes already read
+     * (the buffer holds a full payload: WNC_FRAME_MAX_LEN), check the fields, then fill *out. */
+#if WNC_WITH_SIGNING
+    sig_link = d->buf[WNC_MAVLINK_HEADER_LEN + plen + 2u]; /* before the zeros cover it */
+#endif
+    memset(&p[plen], 0, (size_t)(WNC_MAX_PAYLOAD_LEN - plen)); /* plen <= it: on_header() */
     q = &p[DONE_BASE];
     if (kind == (uint8_t)WNC_FRAME_SLOT) {
         q = &p[SLOT_BASE];
@@ -508,11 +517,15 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
 #endif
 #if WNC_WITH_SIGNING
     if (is_signed) { /* accepted: only now the replay state moves */
-        signature_commit(d, plen, stream, ts);
+        signature_commit(d, sig_link, stream, ts);
     }
 #endif
-    /* Whole struct (padding too: callers may compare frames with memcmp). */
+#if WNC_MAX_GROUP == 1
+    /* Whole struct (padding too: callers may compare frames with memcmp). A grouped build
+     * clears only what the fields below leave (a group of 6 makes the struct 37 B on AVR);
+     * here that would cost 22 B of the core's flash budget for ~50 cycles a frame. */
     memset(out, 0, sizeof *out);
+#endif
     out->n_slots = n_slots;
     out->slot = slot;
     out->repeat = repeat;
@@ -527,6 +540,12 @@ static WNCI_NOINLINE int on_frame(wnc_dec_t *d, wnc_frame_t *out)
     out->seq = d->buf[HDR_SEQ];
     out->sysid = d->buf[HDR_SYSID];
     out->compid = d->buf[HDR_COMPID];
+#if WNC_MAX_GROUP > 1
+    /* The values past n_values zero, and the struct's tail padding (none on AVR), so that
+     * callers may compare frames with memcmp, as after a clear of the whole struct. */
+    memset(&out->value[n_values], 0, (size_t)(WNC_MAX_GROUP - n_values) * sizeof(float));
+    memset(&out->compid + 1, 0, sizeof *out - (offsetof(wnc_frame_t, compid) + 1u));
+#endif
     wnci_count(&d->cnt.frames_ok);
     return 1;
 }

@@ -182,7 +182,6 @@ int wnc_rx_push_bytes(wnc_rx_t *rx, uint32_t now, const uint8_t *bytes, size_t n
     if ((rx == NULL) || ((bytes == NULL) && (n > 0u))) {
         return WNC_E_ARG;
     }
-    memset(&f, 0, sizeof f); /* written by the decoder before use; silences LTO warnings */
     while (n > 0u) {
         used = wnc_dec_push_bytes(&rx->dec, bytes, n, &f, &res);
         bytes += used;
