@@ -22,15 +22,17 @@ _ROOT = Path(__file__).resolve().parents[1]
 _SIMAVR_BITS_PER_BYTE = 11
 
 
-def firmware_elf(board: str, plant: str, hil: bool = True) -> Path:
-    """Path of the firmware image ``make firmware-app`` builds for ``board`` and ``plant``.
+def firmware_elf(board: str, node: str, hil: bool = True) -> Path:
+    """Path of the firmware image ``make firmware-app`` builds for ``board`` and a node.
 
     Parameters
     ----------
     board : str
         Board name (``"uno"``, ``"mega2560"``; ``hil/data/boards.toml``).
-    plant : str
-        Plant name of the node config (``firmware/config/<plant>.toml``).
+    node : str
+        Name of the node description (``firmware/config/<node>.toml``,
+        :attr:`ground.protocol.node_config.NodeConfig.node_name`): several descriptions may
+        share a plant (``quadrotor``, ``quadrotor-grouped``), and each has its own images.
     hil : bool
         The board-in-the-loop image (``-hil``: sensors and actuators over the bench link)
         rather than the one for real hardware.
@@ -38,14 +40,16 @@ def firmware_elf(board: str, plant: str, hil: bool = True) -> Path:
     Returns
     -------
     pathlib.Path
-        ``build/firmware/<board>-<plant>[-hil].elf``; it is not checked to exist.
+        ``build/firmware/<board>-<node>[-hil].elf``; it is not checked to exist.
 
     Examples
     --------
     >>> firmware_elf("uno", "crane").name
     'uno-crane-hil.elf'
+    >>> firmware_elf("uno", "quadrotor-grouped", hil=False).name
+    'uno-quadrotor-grouped.elf'
     """
-    return _ROOT / "build" / "firmware" / f"{board}-{plant}{'-hil' if hil else ''}.elf"
+    return _ROOT / "build" / "firmware" / f"{board}-{node}{'-hil' if hil else ''}.elf"
 
 
 class BoardNode:
@@ -58,7 +62,8 @@ class BoardNode:
     board : str
         ``"uno"`` or ``"mega2560"`` (see ``hil/data/boards.toml``).
     elf : pathlib.Path, optional
-        Image to run (default: :func:`firmware_elf`).
+        Image to run (default: :func:`firmware_elf` of the node description's name, so that a
+        grouped description runs its own image, not its plant's thesis-layout one).
     t0_s : float
         Timeline instant of the board's power-up (its cycle counter starts there).
     """
@@ -68,7 +73,7 @@ class BoardNode:
     ) -> None:
         spec = BOARDS[board]
         self.cfg = cfg
-        self.image = Path(elf or firmware_elf(board, cfg.plant))
+        self.image = Path(elf or firmware_elf(board, cfg.node_name))
         self._identity = {"board": board, "mcu": spec.mcu, "image": str(self.image)}
         self.board = AvrBoard(self.image, spec.mcu, spec.f_cpu_hz)
         self._bench = BenchCodec(cfg)

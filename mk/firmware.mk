@@ -6,8 +6,10 @@
 
 FW_BUILD   := $(BUILD)/firmware
 FW_PLANTS  := quadrotor crane bench6x3 pmsm
-# AVR images also for the grouped benchmark node (issue 16: the CPU-load comparison on the Uno).
-FW_AVR_PLANTS := $(FW_PLANTS) bench6x3-grouped
+# AVR images also for the grouped node descriptions (issue 16: the CPU-load comparison on the
+# Uno, the quadrotor with one group per direction on a board); images are named after the node
+# description (hil.board_node.firmware_elf), not the plant.
+FW_AVR_PLANTS := $(FW_PLANTS) bench6x3-grouped quadrotor-grouped
 # The boards' sources: main.c compiles the main loop (wnc_main.c) into its own translation unit.
 FW_APP_SRCS := $(filter-out firmware/app/wnc_main.c,$(wildcard firmware/app/*.c))
 FW_APP_DEPS := $(wildcard firmware/app/*.c)
