@@ -16,9 +16,11 @@ static int32_t diff(uint32_t a, uint32_t b)
     return (d >= 0x80000000ul) ? -(int32_t)(uint32_t)(~d) - 1 : (int32_t)d;
 }
 
+/* The values are not cleared: a cycle is released with them only once every group's first
+ * copy has written its entries (mask full), so no stale value can leave the buffer. */
 static WNCI_NOINLINE void buf_reset(wnc_rx_cycle_buf_t *b, uint32_t cycle)
 {
-    memset(b, 0, sizeof *b);
+    memset(b, 0, offsetof(wnc_rx_cycle_buf_t, value));
     b->cycle = cycle;
 }
 
