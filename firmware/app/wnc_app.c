@@ -44,6 +44,9 @@ int wnc_app_init(wnc_app_t *app, uint32_t now) {
     if (rc != WNC_OK) return rc;
     wnc_bench_dec_init(&app->bench);
     app->step_h = (float)TICK_TICKS * app->recon.inv_period;
+    app->step_2h = 2.0f * app->step_h;
+    app->step_hh3 = app->step_h * (app->step_h - 3.0f);
+    app->step_e = 2.0f * app->step_h * app->step_h;
     app->safe = 1u;
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
         const float band = WNC_APP_SAMPLE_BAND * (cmd_max[i] - cmd_min[i]);
@@ -74,8 +77,26 @@ int wnc_app_set_signing_key(wnc_app_t *app, const uint8_t *key) {
 }
 #endif
 
-/* x finite: not NaN, not +-inf (x - x is 0 only for finite x). */
-static int finite_f(float x) { return x - x == 0.0f; }
+/* Float tests on the bit pattern (IEEE-754 binary32, wnc_codec.c checks sizeof(float) == 4):
+ * integer operations instead of soft-float routines on AVR (a float subtraction and comparison
+ * cost ~150 cycles, these a few; issue 16: they run for every command at every release and
+ * twice per command at every tick). */
+static uint32_t f32_bits(float x) {
+    uint32_t b;
+    memcpy(&b, &x, sizeof b);
+    return b;
+}
+
+/* Finite: not NaN, not +-inf (exponent field not all ones). */
+static int finite_bits(uint32_t b) { return (b & 0x7F800000ul) != 0x7F800000ul; }
+static int finite_f(float x) { return finite_bits(f32_bits(x)); }
+
+/* An unsigned key that orders like the values for every non-NaN float (sign-magnitude to
+ * offset binary): a < b iff key(a) < key(b), except -0 just below +0 (equal as values). */
+static uint32_t f32_key(float x) {
+    const uint32_t b = f32_bits(x);
+    return (b & 0x80000000ul) ? ~b : (b | 0x80000000ul);
+}
 
 int wnc_app_set_output_units(wnc_app_t *app, const float gain[WNC_APP_N_COMMANDS],
                              const float offset[WNC_APP_N_COMMANDS]) {
@@ -177,11 +198,14 @@ float wnc_app_scale_adc(uint8_t i, uint16_t counts) {
     return i < WNC_APP_N_MEASURED ? adc_offset[i] + adc_scale[i] * (float)counts : 0.0f;
 }
 
-/* u clipped to [lo, hi]; NaN gives lo (the downlink never reconstructs from a non-finite
- * sample; wnc_app_pwm_duty() may be given one). */
+/* u clipped to [lo, hi] (lo <= hi, not NaN); NaN gives lo (the downlink never reconstructs
+ * from a non-finite sample; wnc_app_pwm_duty() may be given one). Compared by f32_key(): the
+ * result equals the float comparisons' except that u = -0 with lo = +0 gives +0. */
 static float clip(float u, float lo, float hi) {
-    if (!(u >= lo)) return lo;
-    return u > hi ? hi : u;
+    if ((f32_bits(u) & 0x7FFFFFFFul) > 0x7F800000ul) return lo; /* NaN */
+    const uint32_t k = f32_key(u);
+    if (k < f32_key(lo)) return lo;
+    return k > f32_key(hi) ? hi : u;
 }
 
 uint16_t wnc_app_pwm_duty(uint8_t i, float u, uint16_t top) {
@@ -198,8 +222,10 @@ static void step_start(wnc_app_t *app, uint32_t now, const float *u) {
     const wnc_recon_t *r = &app->recon;
     const float h = app->step_h;
     const float s0 = (float)(now - r->t_last) * r->inv_period;
-    const float c = h * (2.0f * s0 + h - 3.0f);
-    const float e = 2.0f * h * h;
+    /* h (2 s0 + h - 3) as 2h s0 + h (h - 3), with the constants of h set at init: 1 multiply and
+     * 1 addition per release instead of 6 operations (~550 AVR cycles; issue 16). */
+    const float c = app->step_2h * s0 + app->step_hh3;
+    const float e = app->step_e;
     for (uint8_t i = 0; i < WNC_APP_N_COMMANDS; i++) {
         app->step_u[i] = u[i];
         app->step_d1[i] = h * r->coef[1][i] + c * r->coef[2][i];
@@ -255,9 +281,9 @@ int wnc_app_downlink(wnc_app_t *app, uint32_t now) {
             if (!finite_f(x)) {
                 app->cnt.bad_commands++;
                 good = 0u;
+            } else {
+                x = clip(x, app->sample_lo[i], app->sample_hi[i]);
             }
-            if (x > app->sample_hi[i]) x = app->sample_hi[i];
-            if (x < app->sample_lo[i]) x = app->sample_lo[i];
             v[i] = app->out_gain[i] * x + app->out_offset[i];
         }
         if (good) {

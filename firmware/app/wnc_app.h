@@ -82,6 +82,9 @@ typedef struct wnc_app {
     float step_d2[WNC_APP_N_COMMANDS]; /**< change of step_d1 per tick */
     float step_h;                      /**< one tick T_s / r_p in the reconstruction's local time
                                             s (T_s / r_p over the downlink cycle) */
+    float step_2h;                     /**< 2 step_h, constants of step_start() (wnc_app.c) */
+    float step_hh3;                    /**< step_h (step_h - 3) */
+    float step_e;                      /**< 2 step_h^2 */
     uint32_t t_step;                   /**< instant of step_u */
     uint8_t step_ok;                   /**< 1: step_u, step_d1, step_d2 hold for t_step */
 #if WNC_WITH_SIGNING
