@@ -21,16 +21,30 @@
  * 0 while a tick is due, so a long batch delays the tick work by one chunk at most. */
 #define DRAIN_CHUNK 32u
 
+#if defined(__GNUC__)
+#define MAIN_NOINLINE __attribute__((noinline))
+#else
+#define MAIN_NOINLINE
+#endif
+
+/* The chunk buffer is static and the decoding out of line (the AVR image is built with
+ * -flto): with the decoder inlined into drain() and the buffer on its stack, every drain() saved
+ * 18 registers and set up a frame, ~140 cycles a call, though most calls (one per main-loop pass)
+ * find no byte (issue 16: -94 cycles a tick on the Uno). The main loop is not re-entrant anyway
+ * (one per board; the host board is selected through a global, firmware/host/bsp_host.c). */
+static uint8_t drain_buf[DRAIN_CHUNK];
+
 /* Bench frames share the radio UART only in the board-in-the-loop image on a board with one
  * UART (the Uno); otherwise the radio bytes skip the application's demultiplexer. */
-static void drain(wnc_app_t *app, uint8_t stream) {
-    uint8_t buf[DRAIN_CHUNK];
-    size_t n;
+static MAIN_NOINLINE void feed(wnc_app_t *app, uint8_t stream, size_t n) {
     const uint8_t radio_only = stream == BSP_RADIO && !(WNC_APP_HIL && bsp_streams_shared());
-    while ((n = bsp_read(stream, buf, sizeof buf)) > 0) {
-        if (radio_only) (void)wnc_app_on_radio_bytes(app, bsp_now(), buf, n);
-        else (void)wnc_app_on_bytes(app, stream, bsp_now(), buf, n);
-    }
+    if (radio_only) (void)wnc_app_on_radio_bytes(app, bsp_now(), drain_buf, n);
+    else (void)wnc_app_on_bytes(app, stream, bsp_now(), drain_buf, n);
+}
+
+static void drain(wnc_app_t *app, uint8_t stream) {
+    size_t n;
+    while ((n = bsp_read(stream, drain_buf, sizeof drain_buf)) > 0) feed(app, stream, n);
 }
 
 #if !WNC_APP_HIL
