@@ -2,7 +2,7 @@
  * Board support for ATmega328P (Arduino Uno) and ATmega2560 (Arduino Mega 2560); see wnc_bsp.h.
  *
  * Time base: Timer1 in CTC mode at F_CPU/64 (4 us at 16 MHz) with OCR1A = T_sub - 1, so its
- * compare interrupt is the periodic tick and tick_count * T_sub + TCNT1 is the free-running time.
+ * compare interrupt is the periodic tick and tick_base + TCNT1 is the free-running time.
  * UARTs: interrupt-driven rings. Uno: one USART0 for radio and bench (bsp_streams_shared() = 1).
  * Mega: radio on USART1, bench on USART0 (the USB side). Baud rates from the node description,
  * without U2X (exact at 250 kbaud and 16 MHz; simavr 1.6 also ignores U2X).
@@ -64,9 +64,17 @@ typedef struct {
     volatile uint8_t head, tail; /* head: next write, tail: next read */
 } ring_t;
 
-static volatile uint32_t tick_count;
-static volatile uint8_t tick_flag;
-static volatile uint8_t rx_wake; /* 1: a frame ended (or a ring is half full) */
+/* Time of the last tick, ticks * T_sub modulo 2^32: the tick interrupt adds T_sub, so that
+ * bsp_now() adds TCNT1 instead of multiplying a tick count by T_sub (a 32-bit multiply, ~50
+ * cycles, in every one of its calls: one per tick and one per received batch; issue 16). */
+static volatile uint32_t tick_base;
+/* The two wake-up flags live in GPIOR0, an I/O register that sbi, cbi, sbic and sbis reach:
+ * the idle loop re-checks them after every interrupt (one per UART byte each way), and a bit
+ * test there costs 1-2 cycles where a RAM flag took a load and a compare (issue 16: ~4 cycles
+ * per wake-up, some 50 wake-ups per tick). Set only by the interrupt handlers with sbi (atomic),
+ * cleared by the main loop with cbi. */
+#define FLAG_TICK 0    /* GPIOR0 bit: a tick is due (Timer1 compare A) */
+#define FLAG_RX_WAKE 1 /* GPIOR0 bit: a frame ended (or a ring is half full) */
 static uint16_t sub_ticks_cfg;
 /* A frame that ends less than DEFER_TICKS before the next tick is decoded after the tick work
  * (file comment). 600 us covers the decode of a batch (a downlink frame plus bench frames). */
@@ -123,7 +131,7 @@ static frame_track_t track[N_UART];
  *       head moves on)
  *       if (((next - tail) & mask) >= RING / 2) wake;
  *       tracker step on b (states above; a frame's end or a byte outside frames: wake);
- *       if (wake) rx_wake = 1;
+ *       if (wake) GPIOR0 |= 1 << FLAG_RX_WAKE;
  *   UDRE: if (tail != head) { UDR = buf[tail]; tail = (tail + 1) & mask; } else UDRIE = 0;
  */
 #define RX_ISR_ASM(u, udr)                                                                        \
@@ -228,8 +236,7 @@ static frame_track_t track[N_UART];
         "set\n"                                                                                   \
         "8:\n\t"                                                                                  \
         "brtc 13f\n\t"                                                                            \
-        "ldi r24, 1\n\t"                                                                          \
-        "sts %[wake], r24\n"                                                                      \
+        "sbi %[gpior], %[wake_bit]\n"                                                             \
         "13:\n\t"                                                                                 \
         "pop r31\n\t"                                                                             \
         "pop r30\n\t"                                                                             \
@@ -241,7 +248,8 @@ static frame_track_t track[N_UART];
         :                                                                                         \
         : [udr_] "i"(&(udr)), [buf] "i"(&rx_ring[u].buf[0]), [head] "i"(&rx_ring[u].head),       \
           [tail] "i"(&rx_ring[u].tail), [left] "i"(&track[u].left), [st] "i"(&track[u].st),     \
-          [ovf] "i"(&rx_overflow), [wake] "i"(&rx_wake), [mask] "M"(RING - 1u),                  \
+          [ovf] "i"(&rx_overflow), [mask] "M"(RING - 1u), [gpior] "I"(_SFR_IO_ADDR(GPIOR0)),      \
+          [wake_bit] "I"(FLAG_RX_WAKE),                                                          \
           [half] "M"(RING / 2u), [s_hunt] "M"(TRK_HUNT), [s_mav_len] "M"(TRK_MAV_LEN),            \
           [s_mav_flags] "M"(TRK_MAV_FLAGS), [s_bench_id0] "M"(TRK_BENCH_ID0),                     \
           [s_bench_dlc] "M"(TRK_BENCH_DLC), [s_body] "M"(TRK_BODY),                               \
@@ -304,8 +312,8 @@ static void uart_kick(uint8_t u) {
 #endif
 
 ISR(TIMER1_COMPA_vect) {
-    tick_count++;
-    tick_flag = 1u;
+    tick_base += sub_ticks_cfg;
+    GPIOR0 |= (uint8_t)(1u << FLAG_TICK);
 }
 
 void bsp_init(uint32_t sub_ticks) {
@@ -357,20 +365,20 @@ uint32_t bsp_now(void) {
     uint16_t t;
     uint8_t pending;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        n = tick_count;
+        n = tick_base;
         t = TCNT1;
         pending = (uint8_t)(TIFR1 & (1u << OCF1A));
         if (pending) t = TCNT1; /* the counter wrapped after the read: re-read after the wrap */
     }
-    if (pending) n++;
-    return n * sub_ticks_cfg + t;
+    if (pending) n += sub_ticks_cfg;
+    return n + t;
 }
 
 uint8_t bsp_take_tick(void) {
     uint8_t f;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        f = tick_flag;
-        tick_flag = 0;
+        f = (uint8_t)(GPIOR0 & (1u << FLAG_TICK));
+        GPIOR0 &= (uint8_t)~(1u << FLAG_TICK);
     }
     return f;
 }
@@ -401,7 +409,7 @@ size_t bsp_read(uint8_t stream, uint8_t *buf, size_t cap) {
     ring_t *r = &rx_ring[uart_of(stream)];
     /* A due tick comes first: the main loop's drain stops between chunks, so that a batch of
      * received bytes delays the tick work by at most one chunk (the bytes stay in the ring). */
-    if (tick_flag) return 0;
+    if (GPIOR0 & (1u << FLAG_TICK)) return 0;
     const uint8_t t = r->tail;
     uint8_t n = (uint8_t)((uint8_t)(r->head - t) & (RING - 1u)); /* later bytes: next call */
     if (n > cap) n = (uint8_t)cap;
@@ -483,14 +491,15 @@ __attribute__((noinline)) void bsp_idle(void) {
      * of a UART byte. */
     cli();
     DEBUG_PORT &= (uint8_t)~(1u << AWAKE_BIT);
-    while (!tick_flag && (!rx_wake || TCNT1 >= defer_from)) {
+    while (!(GPIOR0 & (1u << FLAG_TICK)) &&
+           (!(GPIOR0 & (1u << FLAG_RX_WAKE)) || TCNT1 >= defer_from)) {
         SMCR = (uint8_t)(1u << SE);
         sei(); /* the instruction after sei runs before any interrupt: no lost wake-up */
         sleep_cpu();
         SMCR = 0u;
         cli();
     }
-    rx_wake = 0u;
+    GPIOR0 &= (uint8_t)~(1u << FLAG_RX_WAKE);
     DEBUG_PORT |= (uint8_t)(1u << AWAKE_BIT); /* after the waking ISR: not in the pin's duty */
     sei();
 }
