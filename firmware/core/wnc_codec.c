@@ -257,9 +257,19 @@ static int encode(const wnc_frame_t *f, uint8_t incompat, uint8_t *buf, size_t c
     p[1] = f->n_slots;
     /* MAVLink 2 payload truncation: drop trailing zero bytes, keep at least one. */
     msgid = WNC_MSG_ID_SLOT + kind;
+#if WNC_MAX_GROUP > 1
+    /* A pointer walk: avr-gcc recomputes &payload[plen - 1] per byte in the indexed form below
+     * (16 AVR cycles a byte, 8 this way); it pays where a group's trailing zero values are
+     * trimmed, and costs 6 B of flash, which the thesis-layout build's budget has not. */
+    p = &payload[plen];
+    while ((plen > 1u) && (*--p == 0u)) {
+        --plen;
+    }
+#else
     while ((plen > 1u) && (payload[plen - 1u] == 0u)) {
         --plen;
     }
+#endif
     total = (size_t)WNC_MAVLINK_HEADER_LEN + plen + 2u +
             (((incompat & INCOMPAT_SIGNED) != 0u) ? WNC_MAVLINK_SIGNATURE_LEN : 0u);
     if (cap < total) {
