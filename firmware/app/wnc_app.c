@@ -82,9 +82,14 @@ int wnc_app_set_signing_key(wnc_app_t *app, const uint8_t *key) {
  * cost ~150 cycles, these a few; issue 16: they run for every command at every release and
  * twice per command at every tick). */
 static uint32_t f32_bits(float x) {
-    uint32_t b;
-    memcpy(&b, &x, sizeof b);
-    return b;
+    /* A union, not memcpy: the PIC32 build has -fno-builtin, where memcpy is a call (C99
+     * allows reading another member of a union: 6.5.2.3, footnote 82 of TC3). */
+    union {
+        float f;
+        uint32_t u;
+    } v;
+    v.f = x;
+    return v.u;
 }
 
 /* Finite: not NaN, not +-inf (exponent field not all ones). */
