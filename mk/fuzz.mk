@@ -26,6 +26,15 @@ FUZZ_WARN  := -std=c99 -Wall -Wextra -Werror -pedantic -Wconversion
 FUZZ_INC   := -Itests/fuzz -Itests/c -I$(CORE_DIR) -I$(MAVLINK_DIR) -DWNC_CONFIG_HEADER='"fuzz_config.h"'
 FUZZ_SAN   := -g -O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
 FUZZ_COVF  := -fprofile-instr-generate -fcoverage-mapping
+# The harness (its oracles, checks and the reference parser) keeps edge coverage but not the
+# comparison hooks (trace-cmp): those hooks on every comparison of the per-byte checks took
+# about 40 % of an execution of the decoder fuzzer (perf, docs/benchmarks.md "Fuzzing"); the
+# code under test keeps all of -fsanitize=fuzzer's instrumentation.
+FUZZ_HARNESS_COV := -fsanitize=fuzzer-no-link -fno-sanitize-coverage=trace-cmp
+# The same for SHA-256 (edges kept): its comparisons are loop counters and message-schedule
+# indices that no mutation can steer through a hash, and their hooks were a third of an
+# execution of the signed decoder fuzzer.
+FUZZ_SHA   := $(CORE_DIR)/wnci_sha256.c
 FUZZ_DEPS  := tests/fuzz/fuzz_common.h tests/fuzz/fuzz_config.h tests/c/wnc_ref_mavlink.h \
               tests/c/wnc_test_dec.h $(CORE_SRCS) $(CORE_HDRS) \
               $(MAVLINK_STAMP)
@@ -47,30 +56,51 @@ $(foreach n,$(FUZZ_NODES),\
   $(eval fuzz_src_app_$(n) := tests/fuzz/fuzz_app.c)\
   $(eval fuzz_flags_app_$(n) := -Ifirmware/app -I$(BUILD)/firmware/$(n))\
   $(eval fuzz_extra_app_$(n) := $(FUZZ_APP_SRCS))\
-  $(eval fuzz_maxlen_app_$(n) := 2048)\
+  $(eval fuzz_maxlen_app_$(n) := 1024)\
+  $(eval fuzz_oracle_app_$(n) := $(FUZZ_B)/app_$(n)/oracle.o)\
   $(eval fuzz_deps_app_$(n) := $(FUZZ_APP_SRCS) $(wildcard firmware/app/*.h) \
                                $(BUILD)/firmware/$(n)/wnc_app_config.h))
 
 # $(1) target: the fuzzer, its coverage build, the seed writer, the seeded corpus.
 define fuzz_target
-$(FUZZ_B)/$(1)/fuzz: $(fuzz_src_$(1)) $(FUZZ_DEPS) $(fuzz_deps_$(1)) | apt
+$(FUZZ_B)/$(1)/harness.o: $(fuzz_src_$(1)) $(FUZZ_DEPS) $(fuzz_deps_$(1)) | apt
 	@mkdir -p $$(@D)
+	$(FUZZ_CC) $(FUZZ_WARN) $(FUZZ_SAN) $(FUZZ_HARNESS_COV) $(FUZZ_INC) $(fuzz_flags_$(1)) \
+	  -c $(fuzz_src_$(1)) -o $$@
+$(FUZZ_B)/$(1)/sha256.o: $(FUZZ_SHA) $(FUZZ_DEPS) | apt
+	@mkdir -p $$(@D)
+	$(FUZZ_CC) $(FUZZ_WARN) $(FUZZ_SAN) $(FUZZ_HARNESS_COV) $(FUZZ_INC) $(fuzz_flags_$(1)) \
+	  -c $(FUZZ_SHA) -o $$@
+$(FUZZ_B)/$(1)/fuzz: $(FUZZ_B)/$(1)/harness.o $(FUZZ_B)/$(1)/sha256.o $(fuzz_oracle_$(1)) \
+                     $(FUZZ_DEPS) $(fuzz_deps_$(1))
 	$(FUZZ_CC) $(FUZZ_WARN) $(FUZZ_SAN) -fsanitize=fuzzer $(FUZZ_INC) $(fuzz_flags_$(1)) \
-	  $(fuzz_src_$(1)) $(fuzz_extra_$(1)) $(CORE_SRCS) -lm -o $$@
-$(FUZZ_B)/$(1)/fuzz_cov: $(fuzz_src_$(1)) $(FUZZ_DEPS) $(fuzz_deps_$(1)) | apt
+	  $$< $(FUZZ_B)/$(1)/sha256.o $(fuzz_oracle_$(1)) $(fuzz_extra_$(1)) \
+	  $(filter-out $(FUZZ_SHA),$(CORE_SRCS)) -lm -o $$@
+# (With the sanitizers too: it links the same sanitized oracle copy as the fuzzer.)
+$(FUZZ_B)/$(1)/fuzz_cov: $(fuzz_src_$(1)) $(fuzz_oracle_$(1)) $(FUZZ_DEPS) $(fuzz_deps_$(1)) | apt
 	@mkdir -p $$(@D)
-	$(FUZZ_CC) $(FUZZ_WARN) -g -O1 -fsanitize=fuzzer $(FUZZ_COVF) $(FUZZ_INC) $(fuzz_flags_$(1)) \
-	  $(fuzz_src_$(1)) $(fuzz_extra_$(1)) $(CORE_SRCS) -lm -o $$@
-$(FUZZ_B)/$(1)/seeds: tests/fuzz/seed_main.c $(fuzz_src_$(1)) $(FUZZ_DEPS) $(fuzz_deps_$(1)) | apt
+	$(FUZZ_CC) $(FUZZ_WARN) $(FUZZ_SAN) -fsanitize=fuzzer $(FUZZ_COVF) $(FUZZ_INC) \
+	  $(fuzz_flags_$(1)) $(fuzz_src_$(1)) $(fuzz_oracle_$(1)) $(fuzz_extra_$(1)) $(CORE_SRCS) \
+	  -lm -o $$@
+$(FUZZ_B)/$(1)/seeds: tests/fuzz/seed_main.c $(fuzz_src_$(1)) $(fuzz_oracle_$(1)) $(FUZZ_DEPS) \
+                      $(fuzz_deps_$(1)) | apt
 	@mkdir -p $$(@D)
 	$(FUZZ_CC) $(FUZZ_WARN) $(FUZZ_SAN) $(FUZZ_INC) $(fuzz_flags_$(1)) tests/fuzz/seed_main.c \
-	  $(fuzz_src_$(1)) $(fuzz_extra_$(1)) $(CORE_SRCS) -lm -o $$@
+	  $(fuzz_src_$(1)) $(fuzz_oracle_$(1)) $(fuzz_extra_$(1)) $(CORE_SRCS) -lm -o $$@
 $(FUZZ_B)/$(1)/.seeded: $(FUZZ_B)/$(1)/seeds
 	@mkdir -p $(FUZZ_B)/$(1)/corpus
 	@$$< $(FUZZ_B)/$(1)/corpus
 	@touch $$@
 endef
 $(foreach t,$(FUZZ_TARGETS),$(eval $(call fuzz_target,$(t))))
+
+# The app harness's second, uninstrumented copy of the code (tests/fuzz/oracle_obj.sh).
+$(FUZZ_B)/app_%/oracle.o: tests/fuzz/oracle_obj.sh tests/fuzz/fuzz_oracle.h $(FUZZ_DEPS) \
+                          $(FUZZ_APP_SRCS) $(wildcard firmware/app/*.h) \
+                          $(BUILD)/firmware/%/wnc_app_config.h | apt
+	@mkdir -p $(@D)
+	sh tests/fuzz/oracle_obj.sh $@ $(FUZZ_CC) $(FUZZ_APP_SRCS) $(CORE_SRCS) -- \
+	  $(FUZZ_WARN) $(FUZZ_SAN) $(FUZZ_INC) -Ifirmware/app -I$(BUILD)/firmware/$*
 
 FUZZ_BUILT := $(foreach t,$(FUZZ_TARGETS),$(FUZZ_B)/$(t)/fuzz $(FUZZ_B)/$(t)/.seeded)
 # "target:max_len" pairs for the shell loops below.

@@ -14,8 +14,12 @@
  * - outputs: never NaN, inside [out_min, out_max], the safe values whenever the tick reports the
  *   safe state; the status report decodes to the commands, the safe flag and `now`;
  * - wnc_app_pwm_duty() <= top for any input (clang's UBSan checks the float to int conversion).
+ * Node A runs on the instrumented code under test; node B, the oracle receiver and bench decoder
+ * and the report's decoder run on the fzo_ copy (fuzz_oracle.h: same code and sanitizers, no
+ * coverage callbacks), which halves the cost of an execution without dropping a check.
  */
 #include "fuzz_common.h"
+#include "fuzz_oracle.h"
 #include "wnc_app.h"
 #include "wnc_bsp.h"
 
@@ -173,10 +177,10 @@ static void feed_oracle(uint32_t now, size_t n)
         if (op_label[i] == 1u) {
             oracle_buf[m++] = op_bytes[i];
         } else if (op_label[i] == 2u) {
-            (void)wnc_bench_dec_push(&oracle_bench, op_bytes[i], &f);
+            (void)fzo_wnc_bench_dec_push(&oracle_bench, op_bytes[i], &f);
         }
     }
-    (void)wnc_rx_push_bytes(&oracle_rx, now, oracle_buf, m);
+    (void)fzo_wnc_rx_push_bytes(&oracle_rx, now, oracle_buf, m);
 }
 
 static void check_oracle(void)
@@ -219,10 +223,10 @@ static void check_report(uint32_t now, size_t cap)
     if (len == 0u) {
         return;
     }
-    wnc_bench_dec_init(&d);
+    fzo_wnc_bench_dec_init(&d);
     memset(&f, 0, sizeof f);
     for (i = 0u; i < len; ++i) {
-        if (wnc_bench_dec_push(&d, buf[i], &f)) {
+        if (fzo_wnc_bench_dec_push(&d, buf[i], &f)) {
             if (got < N_ACT_FRAMES) {
                 uint8_t j;
                 FUZZ_CHECK(f.id == WNC_APP_BENCH_ACTUATOR_BASE_ID + got);
@@ -258,9 +262,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     valid_bench_items = 0u;
     FUZZ_CHECK(wnc_app_init(&a, now) == WNC_OK);
-    FUZZ_CHECK(wnc_app_init(&b, now) == WNC_OK);
-    FUZZ_CHECK(wnc_rx_init(&oracle_rx, &downlink, WNC_APP_GUARD_TICKS) == WNC_OK);
-    wnc_bench_dec_init(&oracle_bench);
+    FUZZ_CHECK(fzo_wnc_app_init(&b, now) == WNC_OK);
+    FUZZ_CHECK(fzo_wnc_rx_init(&oracle_rx, &downlink, WNC_APP_GUARD_TICKS) == WNC_OK);
+    fzo_wnc_bench_dec_init(&oracle_bench);
     if (mode & 2u) { /* output units from the input (refused unless finite, gain > 0) */
         float gain[WNC_APP_N_COMMANDS];
         float offset[WNC_APP_N_COMMANDS];
@@ -274,7 +278,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         /* (ok: the arguments alone are valid; the limits they give may still overflow.) */
         rc = wnc_app_set_output_units(&a, gain, offset);
-        FUZZ_CHECK(wnc_app_set_output_units(&b, gain, offset) == rc);
+        FUZZ_CHECK(fzo_wnc_app_set_output_units(&b, gain, offset) == rc);
         if (ok) {
             FUZZ_CHECK(rc == WNC_OK || rc == WNC_E_ARG);
         } else {
@@ -318,7 +322,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 i += c;
             }
             for (i = 0u; i < n; ++i) {
-                (void)wnc_app_on_bytes(&b, stream, now, &op_bytes[i], 1u);
+                (void)fzo_wnc_app_on_bytes(&b, stream, now, &op_bytes[i], 1u);
             }
             if (structured) { /* whole items: both demultiplexers at a frame boundary */
                 feed_oracle(now, n);
@@ -335,7 +339,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 n++;
             }
             (void)wnc_app_on_radio_bytes(&a, now, op_bytes, n);
-            (void)wnc_app_on_radio_bytes(&b, now, op_bytes, n);
+            (void)fzo_wnc_app_on_radio_bytes(&b, now, op_bytes, n);
             feed_oracle(now, n);
             break;
         }
@@ -350,8 +354,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             wnc_rx_out_t out;
             now += dt;
             sa = wnc_app_tick(&a, now, frame, &la);
-            sb = wnc_app_tick(&b, now, frame_b, &lb);
-            (void)wnc_rx_tick(&oracle_rx, now, &out);
+            sb = fzo_wnc_app_tick(&b, now, frame_b, &lb);
+            (void)fzo_wnc_rx_tick(&oracle_rx, now, &out);
             FUZZ_CHECK(sa == sb && la == lb && memcmp(frame, frame_b, la) == 0);
             FUZZ_CHECK(la <= WNC_FRAME_MAX_LEN);
             FUZZ_CHECK(wnc_app_set_output_units(&a, a.out_gain, a.out_offset) == WNC_E_ARG);
@@ -368,8 +372,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             int sa;
             now += fz_u32(&in);
             sa = wnc_app_tick(&a, now, frame, &la);
-            FUZZ_CHECK(wnc_app_tick(&b, now, frame, &lb) == sa);
-            (void)wnc_rx_tick(&oracle_rx, now, &out);
+            FUZZ_CHECK(fzo_wnc_app_tick(&b, now, frame, &lb) == sa);
+            (void)fzo_wnc_rx_tick(&oracle_rx, now, &out);
             check_outputs(sa);
             break;
         }
@@ -380,7 +384,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 v[i] = fz_f32(&in);
             }
             wnc_app_set_measured(&a, v);
-            wnc_app_set_measured(&b, v);
+            fzo_wnc_app_set_measured(&b, v);
             check_report(now, fz_u8(&in));
             break;
         }
