@@ -7,6 +7,7 @@
 #                             then coverage per source file over the corpus (llvm-cov)
 #   make fuzz-smoke           each target for FUZZ_SMOKE_SECONDS (default 5) from its seeds
 #                             (part of make test: a harness that breaks fails the suite)
+#   make bench-fuzz           CPU time per execution of each target (bench/fuzz/bench_fuzz.py)
 # Corpora live in build/fuzz/<target>/corpus, seeded at build time by the harness's own
 # fuzz_seed() (the project's encoders); findings are written to build/fuzz/<target>/crash-*.
 
@@ -140,3 +141,12 @@ fuzz-smoke: $(FUZZ_BUILT)
 	done
 
 C_TEST_TARGETS += fuzz-smoke
+
+# CPU time per execution of each target from its seeds (bench/fuzz/bench_fuzz.py; figures in
+# docs/benchmarks.md "Fuzzing"). FUZZ_BENCH_RUNS executions per target.
+FUZZ_BENCH_RUNS ?= 20000
+.PHONY: bench-fuzz
+bench-fuzz: $(FUZZ_BUILT) $(SETUP_STAMP)
+	$(VPY) bench/fuzz/bench_fuzz.py --runs $(FUZZ_BENCH_RUNS) $(FUZZ_B) $(FUZZ_PLAN)
+
+BENCH_TARGETS += bench-fuzz
