@@ -14,6 +14,7 @@
  * - outputs: never NaN, inside [out_min, out_max], the safe values whenever the tick reports the
  *   safe state; the status report decodes to the commands, the safe flag and `now`;
  * - wnc_app_pwm_duty() <= top for any input (clang's UBSan checks the float to int conversion).
+ * Command frames are those of the node's downlink layout: WNC_GROUP frames in a grouped one.
  * Node A runs on the instrumented code under test; node B, the oracle receiver and bench decoder
  * and the report's decoder run on the fzo_ copy (fuzz_oracle.h: same code and sanitizers, no
  * coverage callbacks), which halves the cost of an execution without dropping a check.
@@ -47,24 +48,38 @@ static void same_nodes(void)
     FUZZ_CHECK(memcmp(&a, &b, sizeof a) == 0);
 }
 
-/* A command frame of the node's downlink (fields from the input). */
+/* A command frame of the node's downlink (fields from the input): WNC_DONE, or the value frame
+ * of one slot, WNC_SLOT for a slot of one signal and WNC_GROUP with all of its group's values in
+ * a grouped downlink (the receiver refuses a WNC_SLOT there). */
 static size_t command_frame(fz_in_t *in, uint32_t g_cycle, uint8_t *out, size_t cap)
 {
     wnc_frame_t f;
     size_t len = 0u;
+    const uint8_t n_slots = wnc_link_n_slots(&downlink);
     const uint8_t sel = fz_u8(in);
-    const uint8_t sl = (uint8_t)(fz_u8(in) % (WNC_APP_N_COMMANDS + 1u));
+    const uint8_t sl = (uint8_t)(fz_u8(in) % (n_slots + 1u));
+    uint8_t n_values = 1u;
+    uint8_t i;
     memset(&f, 0, sizeof f);
     f.cycle = g_cycle + (uint32_t)(int32_t)((int8_t)(sel & 0xF0u) / 16); /* -8..7 cycles */
-    f.kind = (sl == WNC_APP_N_COMMANDS) ? (uint8_t)WNC_FRAME_DONE : (uint8_t)WNC_FRAME_SLOT;
-    f.slot = (sl == WNC_APP_N_COMMANDS) ? 0u : sl;
+    f.kind = (sl == n_slots) ? (uint8_t)WNC_FRAME_DONE : (uint8_t)WNC_FRAME_SLOT;
+    f.slot = (sl == n_slots) ? 0u : sl;
+    if (sl < n_slots) {
+        (void)wnc_link_group(&downlink, sl, &n_values);
+        if (n_values > 1u) {
+            f.kind = (uint8_t)WNC_FRAME_GROUP;
+            f.n_values = n_values;
+        }
+    }
     f.repeat = (uint8_t)(sel % WNC_APP_REPEATS);
-    f.n_slots = WNC_APP_N_COMMANDS;
+    f.n_slots = n_slots;
     f.link_id = WNC_APP_DOWNLINK_ID;
     f.sysid = GROUND_SYSID;
     f.compid = 190u;
-    /* Mostly a value inside the range, sometimes any bit pattern (NaN, inf, 1e38, ...). */
-    f.value[0] = (sel & 8u) ? fz_f32(in) : (float)(int8_t)fz_u8(in) * 0.01f;
+    /* Mostly values inside the range, sometimes any bit pattern (NaN, inf, 1e38, ...). */
+    for (i = 0u; i < n_values; ++i) {
+        f.value[i] = (sel & 8u) ? fz_f32(in) : (float)(int8_t)fz_u8(in) * 0.01f;
+    }
     if (wnc_encode(&f, out, cap, &len) != WNC_OK) {
         return 0u;
     }
@@ -432,23 +447,31 @@ size_t fuzz_seed(unsigned k, uint8_t *buf, size_t cap)
         }
     }
     for (c = 0u; c < 12u; ++c) {
-        unsigned sl;
-        for (sl = 0u; sl <= WNC_APP_N_COMMANDS; ++sl) {
+        const uint8_t n_slots = wnc_link_n_slots(&downlink);
+        uint8_t sl;
+        for (sl = 0u; sl <= n_slots; ++sl) {
             unsigned r;
+            uint8_t n_values = 1u; /* the values command_frame() reads: its group's length */
+            if (sl < n_slots) {
+                (void)wnc_link_group(&downlink, sl, &n_values);
+            }
             for (r = 0u; r < WNC_APP_REPEATS; ++r) {
                 const int lost = (k == 2u && c >= 6u && c < 10u);
                 if (!lost) {
                     const int nan = (k == 1u && c == 7u && sl == 0u);
+                    uint8_t v;
                     fz_put_u8(&o, (uint8_t)(7u | (uint8_t)((r + 1u == WNC_APP_REPEATS &&
-                                                            sl == WNC_APP_N_COMMANDS)
+                                                            sl == n_slots)
                                                                ? 0x10u
                                                                : 0u)));
                     fz_put_u8(&o, (uint8_t)(r | (nan ? 8u : 0u))); /* sel: repeat, raw value */
-                    fz_put_u8(&o, (uint8_t)sl);
-                    if (nan) {
-                        fz_put_u32(&o, 0x7FC00000u);
-                    } else {
-                        fz_put_u8(&o, (uint8_t)(10u * c + sl));
+                    fz_put_u8(&o, sl);
+                    for (v = 0u; v < n_values; ++v) {
+                        if (nan) { /* NaN in the group's first value, 0.5 in the others */
+                            fz_put_u32(&o, (v == 0u) ? 0x7FC00000u : 0x3F000000u);
+                        } else {
+                            fz_put_u8(&o, (uint8_t)(10u * c + sl + 3u * v));
+                        }
                     }
                 }
                 fz_put_u8(&o, 2u); /* tick one sub-slot on */
