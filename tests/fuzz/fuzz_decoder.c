@@ -48,12 +48,23 @@ static int counters_grew(const wnc_dec_counters_t *a, const wnc_dec_counters_t *
            b->bytes_discarded >= a->bytes_discarded;
 }
 
+/* A group frame whose payload ends in a zero byte was sent untrimmed (a WNC_SLOT or WNC_DONE
+ * payload ends in n_slots >= 1, a trimmed payload in a non-zero byte): MAVLink 2 receivers accept
+ * it, and the encoder, which trims, cannot give its bytes back. */
+static int untrimmed_group(const uint8_t *stream, size_t end, const wnc_frame_t *f, int is_signed)
+{
+    const size_t tail = 2u + (is_signed ? (size_t)WNC_MAVLINK_SIGNATURE_LEN : 0u);
+    return f->kind == (uint8_t)WNC_FRAME_GROUP && end >= tail && stream[end - tail] == 0u;
+}
+
 /* The frame the decoder returned at stream[end] (its last byte) was decoded from exactly the
- * bytes its re-encoding gives (signed: with the frame's link id and timestamp and the key). */
+ * bytes its re-encoding gives (signed: with the frame's link id and timestamp and the key);
+ * an untrimmed group frame (untrimmed_group()) only re-encodes, shorter. */
 static void check_reencode(const uint8_t *stream, size_t end, const wnc_frame_t *f, int is_signed)
 {
     uint8_t buf[WNC_FRAME_MAX_LEN];
     size_t len = 0u;
+    const int untrimmed = untrimmed_group(stream, end, f, is_signed);
     FUZZ_CHECK(f->kind <= (uint8_t)WNC_FRAME_GROUP);
     FUZZ_CHECK(f->n_slots >= 1u && f->n_slots <= WNC_MAX_SIGNALS && f->slot < f->n_slots);
     FUZZ_CHECK(f->kind == (uint8_t)WNC_FRAME_DONE   ? f->n_values == 0u
@@ -74,13 +85,13 @@ static void check_reencode(const uint8_t *stream, size_t end, const wnc_frame_t 
             s.timestamp |= (uint64_t)stream[sig + 1u + i] << (8u * i);
         }
         FUZZ_CHECK(wnc_encode_signed(f, &s, buf, sizeof buf, &len) == WNC_OK);
-        FUZZ_CHECK(end + 1u >= len && memcmp(buf, &stream[end + 1u - len], len) == 0);
+        FUZZ_CHECK(untrimmed || (end + 1u >= len && memcmp(buf, &stream[end + 1u - len], len) == 0));
         return;
     }
 #endif
     (void)is_signed;
     FUZZ_CHECK(wnc_encode(f, buf, sizeof buf, &len) == WNC_OK);
-    FUZZ_CHECK(end + 1u >= len && memcmp(buf, &stream[end + 1u - len], len) == 0);
+    FUZZ_CHECK(untrimmed || (end + 1u >= len && memcmp(buf, &stream[end + 1u - len], len) == 0));
 }
 
 /* Reference framing (mavlink_frame_char, which reports rejected frames too) of b[0..n) on channel
