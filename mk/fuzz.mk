@@ -48,7 +48,9 @@ fuzz_flags_decoder_signed := -DWNC_WITH_SIGNING=1 -DWNC_SIGN_STREAMS=16
 fuzz_src_receiver         := tests/fuzz/fuzz_receiver.c
 fuzz_src_recon            := tests/fuzz/fuzz_recon.c
 # Longest input per target (bytes): long enough for many frames or operations, short enough for
-# a useful number of executions per second under ASan.
+# a useful number of executions per second under ASan. The app harness: 1024 (was 2048) holds
+# its longest seed (683 B), one raw run of MAX_OP_BYTES = 600 bytes and dozens of command frames
+# and ticks besides; at 2048 an execution cost 1.5 times the CPU (make bench-fuzz).
 fuzz_maxlen_decoder        := 512
 fuzz_maxlen_decoder_signed := 384
 fuzz_maxlen_receiver       := 1024
