@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import os
-import select
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -30,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from emulator.node.emulated import EmulatedNode
 from ground.protocol.node_config import NodeConfig
+from ground.protocol.pacing import Pacer
 from ground.station.port import read_available
 from ground.station.realtime import no_gc
 
@@ -196,22 +196,19 @@ class RealtimePlantSide:
         return rec
 
     def _loop(self, rec: PlantSideRun, node: EmulatedNode, duration_s: float | None) -> None:
-        fd, clock, sub_s = self._fd, self._clock, self.cfg.sub_s
+        sub_s = self.cfg.sub_s
         measured = self.plant.measured
         x_next = self.x0.copy()
         flying = False
         k_next = 1
-        t0 = clock()
-        rec.t0_monotonic_s = t0
+        pacer = Pacer(self._fd, duration_s, self._clock, max_wait_s=_MAX_WAIT_S)
+        rec.t0_monotonic_s = pacer.start()
         try:
             while True:
-                now = clock() - t0
-                if duration_s is not None and now >= duration_s:
+                if pacer.expired(pacer.now_s()):
                     rec.stop = "duration"
                     break
-                wait = min(max(k_next * sub_s - now, 0.0), _MAX_WAIT_S)
-                ready, _, _ = select.select([fd], [], [], wait)
-                now = clock() - t0
+                ready, now = pacer.wait_until(k_next * sub_s)
                 # The tick first (sensors, board tick, plant), then the bytes: bytes read after
                 # the tick instant reach the board after that tick, as on a board whose timer
                 # interrupt came first.

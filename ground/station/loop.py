@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 import os
-import select
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -33,6 +32,7 @@ from numpy.typing import NDArray
 from ground.node.estimation import EstimatorStage
 from ground.node.ground_node import GroundNode
 from ground.protocol.core import RX_FLAG_COMPLETE
+from ground.protocol.pacing import Pacer, wait_readable
 from ground.station.inputs import StationInputs, link_delays_s
 from ground.station.port import read_available
 from ground.station.realtime import no_gc
@@ -404,7 +404,7 @@ class Station:
         gnode = run.gnode
         log = gnode.log
         sub_s = self.cfg.sub_s
-        fd, clock, perf = self._fd, self._clock, time.perf_counter
+        perf = time.perf_counter
         late_bound = self.opts.late_bound_s
         sup = self.sup
         n_done = 0  # ticks accounted for
@@ -412,19 +412,15 @@ class Station:
         next_late_event_s = -math.inf
         late_since_event = 0
         n_grow = run.lateness_s.size
-        t0 = clock()
-        run.t0_monotonic_s = t0
+        pacer = Pacer(self._fd, duration_s, self._clock, max_wait_s=_MAX_WAIT_S)
+        run.t0_monotonic_s = pacer.start()
         try:
             while True:
-                now = clock() - t0
-                if duration_s is not None and now >= duration_s:
+                if pacer.expired(pacer.now_s()):
                     self._stop_reason = "duration"
                     break
-                t_next = (n_done + 1) * sub_s
-                wait = min(max(t_next - now, 0.0), _MAX_WAIT_S)
-                ready, _, _ = select.select([fd], [], [], wait)
+                ready, now = pacer.wait_until((n_done + 1) * sub_s)
                 c0 = perf()
-                now = clock() - t0
                 data: bytes | None = b""
                 if ready:
                     data = self._read()
@@ -503,8 +499,7 @@ class Station:
         of times on a backlog."""
         t_end = self._clock() + _DRAIN_MAX_S
         while self._clock() < t_end:
-            ready, _, _ = select.select([self._fd], [], [], _DRAIN_QUIET_S)
-            if not ready or not self._read():
+            if not wait_readable(self._fd, _DRAIN_QUIET_S) or not self._read():
                 return
 
     def _read(self) -> bytes | None:
