@@ -2,16 +2,33 @@
 
 The Uno's HIL image (``build/firmware/uno-<plant>-hil.elf``) runs on simavr
 (:class:`hil.board_node.BoardNode`, the lockstep board of the co-simulation) paced to the host's
-monotonic clock: the loop wakes on a grid of ``slice_s`` that contains every node tick
-``k T_s/r_p`` and on every radio byte, and runs the simulated MCU up to the present instant,
-so the board's time trails the host's by the run's own cost (reported per tick as lateness).
+monotonic clock like a crystal: simulated instant ``s`` is host instant ``t0 + s``
+(:class:`ground.protocol.pacing.Pacer`), whatever a run of simavr costs. The board runs ahead
+of the clock by up to ``lead_s`` (2 ms; a run starts when half of it is used up), so that
+
+- each radio frame the board sends is known before its instant and is written to the port when
+  its last byte leaves the board's UART (held until then), not when a run that produced it
+  happened to end (the runs cost 15-50 % of real time: written at their end, the uplink's
+  arrival instants jittered by a run's cost and the station's clock lock with them);
+- radio bytes read at host instant ``t`` enter the board's UART at simulated ``t + lead_s``,
+  never in its past: the radio input has a fixed latency of ``lead_s`` (an XBee in transparent
+  mode buffers for longer) instead of one that varied with the host (bytes entered at wherever
+  the last run had left the board, and the board's receiver locked to those instants).
+
+Inside, the board advances in simulated time only, in steps of at most ``slice_s`` (a grid that
+holds every tick instant) and to each instant a frame it is sending completes, so its reports
+reach the plant model and the sensor values reach the board at simulated instants that do not
+depend on the host's speed. A board that fell behind (a stall of the host) catches up in steps
+of ``lead_s`` between looks at the port; its frames then go out late (``write_late`` in the
+summary) and per tick the lateness is how far behind the clock it passed the tick (0 when
+ahead).
 
 The Uno has one UART for the radio and the bench link (``firmware/app``'s demultiplexer splits
 them): what the board transmits is split (:class:`hil.bench_link.StreamSplitter`, inside
 ``BoardNode``) into radio frames, written to the radio port at once, and the bench report
 (ACTUATORS, STATUS), which drives the plant model; radio bytes read from the port enter the
-board's UART at the instant they were read, and the sensor values go in as bench SENSORS frames
-on the same line, as on the bench.
+board's UART ``lead_s`` after the instant they were read, and the sensor values go in as bench
+SENSORS frames on the same line, as on the bench.
 
 Plant timing: the actuator values of tick ``k`` (its report arrives ≈ 3 ms after the tick, the
 uplink frame going first) are held from ``t_k`` on (RK4, step ``dt_s``, as
@@ -31,9 +48,13 @@ the shadow's release at the same tick (:func:`number_releases`; across a link lo
 may release different counts, their stamps differing by the board's main-loop latency).
 Neither counting releases from the first frame nor dividing the time between releases by the
 cycle survives a resynchronization that moves the lock by whole cycles (a stall of ~0.1 s
-does). The board's own ``R_c`` is left NaN (its
-frame stamps are its main loop's, not the shadow's): the actual release, the first board tick
-at or after ``R_c``, is the tick instant.
+does). Each release also gets the shadow's scheduled instant ``R_c`` (the board's, up to its
+main-loop latency: its frame stamps are its main loop's, the shadow's the instant the last
+byte entered the UART); the actual release, the first board tick at or after ``R_c``, is the
+tick instant. The scheduled instant is what the command link's delay is measured to, as with
+the host build (``scenarios/live_climb.py``): the actual one moves by a whole tick whenever
+``R_c``'s sub-millisecond jitter crosses a board tick, which depends only on the arbitrary
+phase between the station's and the board's tick grids.
 
 The Uno image has no signing code (issue 12): a signed command frame is dropped by its decoder.
 The loop checks the radio bytes for MAVLink 2 signed WNC frames (valid CRC) and stops with
@@ -43,8 +64,8 @@ The loop checks the radio bytes for MAVLink 2 signed WNC frames (valid CRC) and 
 from __future__ import annotations
 
 import math
-import select
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,6 +78,7 @@ from ground.node.ground_node import link_configs
 from ground.node.interface import NodeOutput
 from ground.protocol.core import Decoder, Receiver
 from ground.protocol.node_config import NodeConfig
+from ground.protocol.pacing import Pacer, next_grid_s, wait_readable
 from hil.avr_board import BoardCrashError
 from hil.bench_link import StreamSplitter
 from hil.board_node import BoardNode, firmware_elf
@@ -69,6 +91,11 @@ SIGNED_STOP = "signed commands"
 _READ_CHUNK = 4096
 _MAVLINK2_INCOMPAT_SIGNED = 0x01
 _EPS_S = 1e-9
+#: How far the simulated board may run ahead of the host's clock: the fixed latency of its
+#: radio input (module docstring) [s].
+LEAD_S = 2e-3
+#: A board this far past a byte's instant (cycle rounding of a run's end) is not late [s].
+_INPUT_SLACK_S = 1e-6
 _TICK_WRAP = 1 << 32
 
 
@@ -97,8 +124,17 @@ class SimUnoRun(PlantSideRun):
     slices : int
         Runs of the simulated MCU.
     tick_passed_late_s : list of float
-        Per board tick ``k`` (index ``k - 1``): how long after ``k T_s/r_p`` the run that
-        passed it ended (the tick's lateness, to the resolution of one run).
+        Per board tick ``k`` (index ``k - 1``): how long after ``k T_s/r_p`` the step that
+        passed it ended, 0 when the board passed it ahead of the host's clock (the tick's
+        lateness: nothing of the tick leaves the board before its instant).
+    write_late_s : list of float
+        Per radio frame of the board: how long after the instant its last byte left the
+        board's UART it was written to the port.
+    inputs_late : int
+        Reads whose bytes found the board already past their instant (``t + lead_s``): they
+        entered it late, by at most :attr:`input_late_max_s`.
+    input_late_max_s : float
+        The largest such lateness, s.
     """
 
     sensors_late: int = 0
@@ -108,6 +144,9 @@ class SimUnoRun(PlantSideRun):
     first_cycle: int | None = None
     slices: int = 0
     tick_passed_late_s: list[float] = field(default_factory=list)
+    write_late_s: list[float] = field(default_factory=list)
+    inputs_late: int = 0
+    input_late_max_s: float = 0.0
 
 
 class SimUnoPlantSide(RealtimePlantSide):
@@ -130,14 +169,22 @@ class SimUnoPlantSide(RealtimePlantSide):
     xi : array_like, optional
         Constant disturbance (default zeros).
     slice_s : float
-        Longest run of the MCU between two looks at the port; must divide ``T_s / r_p``.
+        Longest simulated step of the MCU (the plant model sees the board's reports at this
+        resolution at worst); must divide ``T_s / r_p``.
     clock : callable
         Monotonic clock, s.
+    lead_s : float
+        How far the board runs ahead of the clock, the fixed latency of its radio input, s
+        (> 0).
+    wait : callable
+        ``wait(fd, timeout_s) -> readable`` (:func:`~ground.protocol.pacing.wait_readable`;
+        a test passes one that moves a fake clock).
 
     Raises
     ------
     ValueError
-        If ``dt_s`` or ``slice_s`` does not divide the node tick.
+        If ``dt_s`` or ``slice_s`` does not divide the node tick, or ``lead_s`` is not
+        positive.
     FileNotFoundError
         If the image or the simavr harness is missing (``make build``).
     """
@@ -153,8 +200,14 @@ class SimUnoPlantSide(RealtimePlantSide):
         xi: ArrayLike | None = None,
         slice_s: float = 1e-3,
         clock: Callable[[], float] = time.monotonic,
+        lead_s: float = LEAD_S,
+        wait: Callable[[int, float], bool] = wait_readable,
     ) -> None:
         super().__init__(cfg, plant, x0, dt_s, fd, xi, clock)
+        if not lead_s > 0:
+            raise ValueError(f"lead {lead_s} s must be positive")
+        self.lead_s = lead_s
+        self._wait = wait
         per_tick = cfg.sub_s / slice_s if slice_s > 0 else math.inf
         n_per_tick = round(per_tick) if math.isfinite(per_tick) else 0
         if n_per_tick < 1 or abs(per_tick - n_per_tick) > 1e-6:
@@ -169,7 +222,10 @@ class SimUnoPlantSide(RealtimePlantSide):
         self.board = BoardNode(cfg, "uno", self.elf)
         # The board's command receiver, once more on the host (module docstring).
         self._shadow = Receiver(link_configs(cfg)[1], round(cfg.guard_s * cfg.tick_hz))
-        self._shadow_cycles: list[tuple[float, int]] = []
+        self._shadow_cycles: list[tuple[float, int, float]] = []
+        # the board's radio frames until their instants: (due, record stamp, frame)
+        self._held: deque[tuple[float, float, bytes]] = deque()
+        self._pacer = Pacer(fd, None, clock, wait)  # replaced by run()'s
 
     def run(self, duration_s: float | None) -> SimUnoRun:
         """Run until ``duration_s`` (None: until interrupted), the port closes, the firmware
@@ -189,85 +245,128 @@ class SimUnoPlantSide(RealtimePlantSide):
         board = self.board
         rec = SimUnoRun()
         with realtime_section():
-            self._run_board(rec, board, duration_s)
+            self._run_board(rec, board, Pacer(self._fd, duration_s, self._clock, self._wait))
         rec.sensors_skipped = board.sensor_vectors_skipped
         rec.releases = number_releases(rec.releases, self._shadow_cycles, self.cfg.sub_s)
         return rec
 
-    def _run_board(self, rec: SimUnoRun, board: BoardNode, duration_s: float | None) -> None:
-        fd, clock, slice_s = self._fd, self._clock, self.slice_s
+    def _run_board(self, rec: SimUnoRun, board: BoardNode, pacer: Pacer) -> None:
+        """The paced loop (module docstring): the board runs up to ``lead_s`` ahead of the
+        monotonic clock, its radio frames are held to their instants, bytes read at ``t``
+        enter its UART at ``t + lead_s``."""
+        lead_s = self.lead_s
         state = _PlantState(self.x0.copy(), np.asarray([c.safe for c in self.cfg.commands]))
         board.sensors_in(self.plant.measured(state.x).tolist())
         down = _DownlinkWatch(self.cfg.downlink_id)
-        t0 = clock()
-        rec.t0_monotonic_s = t0
+        self._pacer = pacer
+        held = self._held
+        rec.t0_monotonic_s = pacer.start()
         try:
             while True:
-                now = clock() - t0
-                if duration_s is not None and now >= duration_s:
+                if pacer.expired(pacer.now_s()):
                     rec.stop = "duration"
                     return
-                # wake on the slice grid, which holds every tick instant, and when the frame
-                # the board is sending completes (forwarded, or applied to the plant, at once)
-                wake = (math.floor(now / slice_s + _EPS_S) + 1) * slice_s
-                t_out = board.next_output_s()
-                if t_out is not None and t_out < wake:
-                    wake = t_out
-                wait = max(wake - now, 0.0)
-                ready, _, _ = select.select([fd], [], [], wait)
-                self._run_to(rec, board, state, clock() - t0, clock, t0)
-                if not ready:
-                    continue
-                data = self._read()
-                if data is None:
-                    rec.stop = "radio port closed"
-                    return
-                if not data:
-                    continue
-                rec.bytes_in += len(data)
-                down.push(data, rec)
-                if rec.signed_frames:
-                    rec.stop = SIGNED_STOP
-                    return
-                try:
-                    board.radio_in(data)
-                    # the shadow receiver takes them when their last byte is in the board
-                    t_in = board.line_free_s(board.radio_uart)
-                    self._shadow.push_bytes(round(t_in * self.cfg.tick_hz) % _TICK_WRAP, data)
-                except ValueError:
-                    rec.rx_overflow_bytes += len(data)  # as a UART overrun: the bytes are lost
+                # wake when a held frame is due, or when half the lead is used up
+                wake = board.time_s - 0.5 * lead_s
+                if held and held[0][0] < wake:
+                    wake = held[0][0]
+                ready, now = pacer.wait_until(wake)
+                self._write_due(rec)  # first: a run would delay the frames
+                if ready:
+                    data = self._read()
+                    if data is None:
+                        rec.stop = "radio port closed"
+                        return
+                    if data and not self._radio_in(rec, board, state, down, data, now):
+                        rec.stop = SIGNED_STOP
+                        return
+                # ahead to now + lead, in steps of at most one lead (a board that fell behind
+                # catches up between looks at the port, so bytes still get their instant)
+                self._advance(rec, board, state, min(now, board.time_s) + lead_s)
+                self._write_due(rec)
         except KeyboardInterrupt:
             rec.stop = "interrupted"
         except BoardCrashError as exc:
             rec.stop = f"firmware crashed ({exc})"
 
-    def _run_to(
+    def _radio_in(
         self,
         rec: SimUnoRun,
         board: BoardNode,
         state: _PlantState,
+        down: _DownlinkWatch,
+        data: bytes,
         now: float,
-        clock: Callable[[], float],
-        t0: float,
-    ) -> None:
-        """Run the board to ``now``; forward its frames, apply its reports to the plant."""
+    ) -> bool:
+        """Bytes read at loop time ``now`` into the board's UART at ``now + lead_s``; False if
+        they carry signed command frames (the Uno cannot verify them)."""
+        rec.bytes_in += len(data)
+        down.push(data, rec)
+        if rec.signed_frames:
+            return False
+        t_in = now + self.lead_s
+        self._advance(rec, board, state, t_in)
+        behind = board.time_s - t_in
+        if behind > _INPUT_SLACK_S:  # the board had run past the bytes' instant
+            rec.inputs_late += 1
+            rec.input_late_max_s = max(rec.input_late_max_s, behind)
+        try:
+            board.radio_in(data)
+            # the shadow receiver takes them when their last byte is in the board
+            t_last = board.line_free_s(board.radio_uart)
+            self._shadow.push_bytes(round(t_last * self.cfg.tick_hz) % _TICK_WRAP, data)
+        except ValueError:
+            rec.rx_overflow_bytes += len(data)  # as a UART overrun: the bytes are lost
+        return True
+
+    def _advance(self, rec: SimUnoRun, board: BoardNode, state: _PlantState, t_s: float) -> None:
+        """Run the board to simulated ``t_s`` in steps: the slice grid (which holds every tick
+        instant) and each instant a frame the board is sending completes, so that its reports
+        reach the plant model, and the sensor values the board, at simulated instants that do
+        not depend on the host's speed."""
+        slice_s = self.slice_s
+        # a run moves the board by whole CPU cycles: closer than half a cycle is there
+        half_cycle_s = 0.5 / board.board.freq_hz
+        while board.time_s < t_s - half_cycle_s:
+            step = min(t_s, next_grid_s(board.time_s + half_cycle_s, slice_s))
+            t_out = board.next_output_s()
+            if t_out is not None and t_out < step:
+                step = t_out
+            self._step(rec, board, state, step)
+
+    def _step(self, rec: SimUnoRun, board: BoardNode, state: _PlantState, t_s: float) -> None:
+        """Run the board to ``t_s``; hold its radio frames, apply its reports to the plant."""
         t_before = board.time_s
-        out = board.advance(now)
-        done = clock() - t0
+        out = board.advance(t_s)
         rec.slices += 1
         sub_s = self.cfg.sub_s
-        # ticks the board passed in this run: it executed them by `done` at the latest
+        done = self._pacer.now_s()
+        # ticks the board passed in this step, and how far behind the host's clock it was
         k_first = math.floor(t_before / sub_s + _EPS_S) + 1
-        for k in range(k_first, math.floor(now / sub_s + _EPS_S) + 1):
-            rec.tick_passed_late_s.append(done - k * sub_s)
-            released = self._shadow.tick(round(k * sub_s * self.cfg.tick_hz) % _TICK_WRAP)
+        for k in range(k_first, math.floor(t_s / sub_s + _EPS_S) + 1):
+            t_k = k * sub_s
+            rec.tick_passed_late_s.append(max(done - t_k, 0.0))
+            now_ticks = round(t_k * self.cfg.tick_hz) % _TICK_WRAP
+            released = self._shadow.tick(now_ticks)
             if released is not None:
-                self._shadow_cycles.append((k * sub_s, released.cycle))
-        # The uplink frame leaves after the tick's work; the transmitter sampled at the tick.
-        self._write_frames(rec, [(math.floor(t / sub_s + _EPS_S) * sub_s, f) for t, f in out.radio])
+                r_c = t_k - ((now_ticks - released.t_release) % _TICK_WRAP) / self.cfg.tick_hz
+                self._shadow_cycles.append((t_k, released.cycle, r_c))
+        # The uplink frame leaves when its last byte does (held to that instant); the record
+        # stamps it with its tick, where the transmitter sampled.
+        for t_f, frame in out.radio:
+            self._held.append((t_f, math.floor(t_f / sub_s + _EPS_S) * sub_s, frame))
         if out.actuators:
             self._apply_reports(rec, board, state, out, done)
         self._send_early(rec, board, state)
+
+    def _write_due(self, rec: SimUnoRun) -> None:
+        """Write the held frames whose instant has come; record how late each went out."""
+        held = self._held
+        now = self._pacer.now_s()
+        while held and held[0][0] <= now + _EPS_S:  # a wait may end a rounding error short
+            due, stamp, frame = held.popleft()
+            self._write_frames(rec, [(stamp, frame)])
+            rec.write_late_s.append(now - due)
 
     def _apply_reports(
         self, rec: SimUnoRun, board: BoardNode, state: _PlantState, out: NodeOutput, done: float
@@ -295,7 +394,7 @@ class SimUnoPlantSide(RealtimePlantSide):
             rec.safe.append(safe)
             k = round(t_a / sub_s)
             passed = rec.tick_passed_late_s
-            rec.lateness_s.append(passed[k - 1] if 0 < k <= len(passed) else done - t_a)
+            rec.lateness_s.append(passed[k - 1] if 0 < k <= len(passed) else max(done - t_a, 0.0))
             if not state.flying and not safe:
                 state.flying = True
                 rec.t_release_s = t_a
@@ -373,17 +472,18 @@ class _DownlinkWatch:
 
 def number_releases(
     releases: list[tuple[float, int, float]],
-    shadow: list[tuple[float, int]],
+    shadow: list[tuple[float, int, float]],
     tick_s: float,
 ) -> list[tuple[float, int, float]]:
-    """Cycle numbers of the board's releases from its shadow receiver's, matched by instant.
+    """Cycle numbers and scheduled instants of the board's releases from its shadow receiver's,
+    matched by instant.
 
     Parameters
     ----------
     releases : list of (float, int, float)
-        ``(tick instant, n, R_c)`` of the board's n-th release, in order.
-    shadow : list of (float, int)
-        ``(tick instant, cycle)`` of each release of the shadow receiver, in order.
+        ``(tick instant, n, R_c)`` of the board's n-th release, in order (``R_c`` unknown).
+    shadow : list of (float, int, float)
+        ``(tick instant, cycle, R_c)`` of each release of the shadow receiver, in order.
     tick_s : float
         Node tick ``T_s / r_p``: a shadow release matches within two ticks (the two stamp the
         same frames up to the board's main-loop latency, well below a tick).
@@ -391,24 +491,25 @@ def number_releases(
     Returns
     -------
     list of (float, int, float)
-        ``(tick instant, cycle, R_c)``; a release without a match follows the one before it.
+        ``(tick instant, cycle, R_c)``; a release without a match follows the one before it,
+        with ``R_c`` NaN.
 
     Examples
     --------
     >>> board = [(0.100008, 1, 0.0), (0.130008, 2, 0.0), (0.160008, 3, 0.0)]
-    >>> number_releases(board, [(0.1, 7), (0.135, 8)], 0.005)
-    [(0.100008, 7, 0.0), (0.130008, 8, 0.0), (0.160008, 9, 0.0)]
+    >>> number_releases(board, [(0.1, 7, 0.0985), (0.135, 8, 0.1305)], 0.005)
+    [(0.100008, 7, 0.0985), (0.130008, 8, 0.1305), (0.160008, 9, nan)]
     """
     out: list[tuple[float, int, float]] = []
     j = 0
-    for t, n, r_c in releases:
+    for t, n, _ in releases:
         while j < len(shadow) and shadow[j][0] < t - 2.0 * tick_s:
             j += 1  # shadow releases the board did not make
         if j < len(shadow) and shadow[j][0] <= t + 2.0 * tick_s:
-            cycle = shadow[j][1]
+            _, cycle, r_c = shadow[j]
             j += 1
         else:
-            cycle = out[-1][1] + 1 if out else n - 1
+            cycle, r_c = (out[-1][1] + 1 if out else n - 1), math.nan
         out.append((t, cycle, r_c))
     return out
 
@@ -425,8 +526,16 @@ def sim_uno_record(rec: SimUnoRun) -> dict[str, object]:
     -------
     dict
         ``sensors_late``, ``sensors_skipped``, ``rx_overflow_bytes``, ``signed_frames``,
-        ``first_cycle``, ``slices``.
+        ``first_cycle``, ``slices``, ``inputs_late``, ``input_late_max_s`` and ``write_late``
+        (p50, p99, max of :attr:`SimUnoRun.write_late_s`, s; None without frames).
     """
+    late = np.asarray(rec.write_late_s, dtype=float)
+    write_late = (
+        {k: float(np.quantile(late, q)) for k, q in (("p50_s", 0.5), ("p99_s", 0.99))}
+        | {"max_s": float(late.max())}
+        if late.size
+        else None
+    )
     return {
         "sensors_late": rec.sensors_late,
         "sensors_skipped": rec.sensors_skipped,
@@ -434,4 +543,7 @@ def sim_uno_record(rec: SimUnoRun) -> dict[str, object]:
         "signed_frames": rec.signed_frames,
         "first_cycle": rec.first_cycle,
         "slices": rec.slices,
+        "inputs_late": rec.inputs_late,
+        "input_late_max_s": rec.input_late_max_s,
+        "write_late": write_late,
     }

@@ -26,9 +26,13 @@ on its shared UART after the previous tick's report: a vector that entered after
 tick the previous values, one more tick of measurement delay, so then
 ``tol_i = 3 (T_s/r_p) max_t |ẋ_i(t)|``. The AVR computes in IEEE single precision as the host
 build does (avr-libc's soft float; differences of an ulp per operation, relative ~1e-7), far
-below either. The board reports no scheduled release instant ``R_c``, only its release tick:
-the command link's end-to-end delay is then measured to the actual release, the first node
-tick at or after ``R_c``, i.e. up to one tick ``T_s/r_p`` longer than the scheduled one.
+below either. The board reports no scheduled release instant ``R_c``, only its release tick;
+the plant side records the ``R_c`` of its shadow receiver (the same C receiver fed the same
+bytes at the instants they entered the board, :mod:`hil.live_uno`), and the command link's
+end-to-end delay is measured to it, as with the host build. The actual release, the first
+board tick at or after ``R_c`` (up to one tick ``T_s/r_p`` later), is in
+``sample_to_release_actual``: it moves by a whole tick whenever ``R_c`` crosses a board tick,
+which depends on the arbitrary phase of the two tick grids.
 """
 
 from __future__ import annotations
@@ -280,7 +284,8 @@ def analyse(
     # command releases by cycle number, complete unless the node's incomplete counter moved
     t_inc = {float(t) for t, a, b in zip(nd["t"][1:], nd["incomplete"][1:], nd["incomplete"][:-1],
                                          strict=True) if a > b}  # fmt: skip
-    # R_c is NaN where the plant side cannot report it (the simulated Uno): the actual release
+    # R_c is NaN where the plant side has none (a simulated-Uno release its shadow did not
+    # make): that cycle is left out of the end-to-end delays, taken to the scheduled releases
     rel_down = [
         (float(t) + nd_shift, int(c), float(r) + nd_shift if np.isfinite(r) else None,
          float(t) not in t_inc)

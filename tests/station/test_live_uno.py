@@ -2,12 +2,12 @@
 as three processes over ptys: the link comes up, the delays equal the formula, the records read.
 
 The 60 s run with the trajectory check is ``bench/station/bench_station.py --board uno-sim``.
-Bounds (module docstring of scenarios/live_climb.py, hil/live_uno.py): the measurement link's
-end-to-end delay to its scheduled release (the station's receiver) is ``τ_ψ + guard + d_floor``
-with ``d_floor`` below one tick; the command link's is measured to the Uno's actual release
-(the board reports no scheduled instant), the first node tick at or after ``R_c``: up to one
-tick more. Spreads below one tick, as in test_live_climb.py (the issue's 1 ms is checked by
-the 60 s benchmark: one host stall of a few hundred microseconds moves a min-filter estimate).
+Bounds (module docstring of scenarios/live_climb.py, hil/live_uno.py): each link's end-to-end
+delay to its scheduled release is ``τ + guard + d_floor`` with ``d_floor`` below one tick (the
+command link's ``R_c`` from the Uno's shadow receiver, plus the board's fixed radio-input
+latency ``lead_s``); the Uno's actual release, the first board tick at or after ``R_c``, is up
+to one tick later. Spreads below one tick, as in test_live_climb.py (the issue's 1 ms is checked
+by the 60 s benchmark: one host stall of a few hundred microseconds moves a min-filter estimate).
 
 Plus what needs no station: a station that signs its commands is refused in one sentence
 (the Uno image has no signing code), and a bad ``--board`` is an input error.
@@ -67,14 +67,17 @@ def test_three_processes_with_the_simulated_uno(
     assert a["station"]["link"]["state"] == "up"
     assert a["node"]["board"] == "uno-sim"
     assert a["node"]["uno_sim"]["first_cycle"] == 0  # the station's first cycle
-    bounds = {"uplink": TICK_S, "downlink": 2 * TICK_S}  # docstring
+    lead_s = 2e-3  # hil.live_uno.LEAD_S, the board's radio-input latency
+    bounds = {"uplink": TICK_S, "downlink": TICK_S + lead_s}  # docstring
     for link, key in (("uplink", "uplink_end_to_end_s"), ("downlink", "downlink_end_to_end_s")):
         e2e = a["delays"][link]["end_to_end"]
         assert e2e["n"] > 40, link
         tau = a["formula"][key]
         assert tau <= e2e["min_s"] and e2e["max_s"] < tau + bounds[link], (link, e2e)
-        # the actual release moves by a whole tick when R_c's sub-ms jitter crosses a tick
-        assert e2e["spread_s"] < bounds[link], (link, e2e)
+        assert e2e["spread_s"] < TICK_S, (link, e2e)
+    # the actual release moves by a whole tick when R_c's sub-ms jitter crosses a board tick
+    actual = a["delays"]["downlink"]["sample_to_release_actual"]
+    assert actual["spread_s"] < 2 * TICK_S, actual
 
 
 def test_signed_commands_are_refused(tmp_path: Path) -> None:
@@ -129,7 +132,10 @@ def test_release_cycles_come_from_the_shadow_receiver() -> None:
 
     board = [(0.1, 1, math.nan), (0.13, 2, math.nan), (0.25, 3, math.nan), (0.28, 4, math.nan)]
     # the shadow released one more cycle (0.19 s) and re-locked two cycles on at 0.25 s
-    shadow = [(0.1, 5), (0.135, 6), (0.19, 7), (0.25, 10)]
+    shadow = [(0.1, 5, 0.0987), (0.135, 6, 0.1317), (0.19, 7, 0.1887), (0.25, 10, 0.2481)]
     numbered = number_releases(board, shadow, 0.005)
     assert [c for _, c, _ in numbered] == [5, 6, 10, 11]
     assert [t for t, _, _ in numbered] == [0.1, 0.13, 0.25, 0.28]
+    # each matched release has the shadow's scheduled instant, the unmatched one none
+    assert [r for _, _, r in numbered][:3] == [0.0987, 0.1317, 0.2481]
+    assert math.isnan(numbered[3][2])
