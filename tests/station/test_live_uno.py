@@ -67,8 +67,9 @@ def test_three_processes_with_the_simulated_uno(
     assert a["station"]["link"]["state"] == "up"
     assert a["node"]["board"] == "uno-sim"
     assert a["node"]["uno_sim"]["first_cycle"] == 0  # the station's first cycle
-    lead_s = 2e-3  # hil.live_uno.LEAD_S, the board's radio-input latency
-    bounds = {"uplink": TICK_S, "downlink": TICK_S + lead_s}  # docstring
+    from hil.live_uno import LEAD_S  # the board's radio-input latency
+
+    bounds = {"uplink": TICK_S, "downlink": TICK_S + LEAD_S}  # docstring
     for link, key in (("uplink", "uplink_end_to_end_s"), ("downlink", "downlink_end_to_end_s")):
         e2e = a["delays"][link]["end_to_end"]
         assert e2e["n"] > 40, link
