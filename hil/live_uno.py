@@ -4,7 +4,7 @@ The Uno's HIL image (``build/firmware/uno-<plant>-hil.elf``) runs on simavr
 (:class:`hil.board_node.BoardNode`, the lockstep board of the co-simulation) paced to the host's
 monotonic clock like a crystal: simulated instant ``s`` is host instant ``t0 + s``
 (:class:`ground.protocol.pacing.Pacer`), whatever a run of simavr costs. The board runs ahead
-of the clock by up to ``lead_s`` (2 ms; a run starts when half of it is used up), so that
+of the clock by up to ``lead_s`` (1 ms; a run starts when half of it is used up), so that
 
 - each radio frame the board sends is known before its instant and is written to the port when
   its last byte leaves the board's UART (held until then), not when a run that produced it
@@ -14,6 +14,14 @@ of the clock by up to ``lead_s`` (2 ms; a run starts when half of it is used up)
   never in its past: the radio input has a fixed latency of ``lead_s`` (an XBee in transparent
   mode buffers for longer) instead of one that varied with the host (bytes entered at wherever
   the last run had left the board, and the board's receiver locked to those instants).
+
+The lead is a trade: longer, the runs are fewer (each wake costs ~0.1 ms of Python); shorter,
+the command link's constant is smaller. At 1 ms that constant (radio 2.5 ms, the frame's UART
+time into the board ~1.2 ms, the lead) stays below one tick of 5 ms, so the board's actual
+release stays within one tick of the co-simulation's, the premise of the trajectory tolerance
+(``scenarios/live_climb.py``); at 2 ms it did not (5.7 ms measured). The loop cost 0.40 s of
+CPU per second at 1 ms, 0.37 s at 2 ms (the board alone on a pty, ``SCHED_FIFO``, machine
+loaded by a test run; docs/benchmarks.md).
 
 Inside, the board advances in simulated time only, in steps of at most ``slice_s`` (a grid that
 holds every tick instant) and to each instant a frame it is sending completes, so its reports
@@ -25,7 +33,7 @@ ahead).
 
 The Uno has one UART for the radio and the bench link (``firmware/app``'s demultiplexer splits
 them): what the board transmits is split (:class:`hil.bench_link.StreamSplitter`, inside
-``BoardNode``) into radio frames, written to the radio port at once, and the bench report
+``BoardNode``) into radio frames, written to the radio port at their instants, and the bench report
 (ACTUATORS, STATUS), which drives the plant model; radio bytes read from the port enter the
 board's UART ``lead_s`` after the instant they were read, and the sensor values go in as bench
 SENSORS frames on the same line, as on the bench.
@@ -93,7 +101,7 @@ _MAVLINK2_INCOMPAT_SIGNED = 0x01
 _EPS_S = 1e-9
 #: How far the simulated board may run ahead of the host's clock: the fixed latency of its
 #: radio input (module docstring) [s].
-LEAD_S = 2e-3
+LEAD_S = 1e-3
 #: A board this far past a byte's instant (cycle rounding of a run's end) is not late [s].
 _INPUT_SLACK_S = 1e-6
 _TICK_WRAP = 1 << 32

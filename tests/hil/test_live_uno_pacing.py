@@ -27,7 +27,10 @@ pytestmark = pytest.mark.skipif(
 
 DURATION_S = 1.5
 T0_S = 4096.0  # a monotonic clock's value far from 0
-PHASE_S = 0.0031  # arrival of each command frame after the station's tick (radio + ptys)
+# Arrival of each command frame after the station's tick (radio + ptys); chosen so that R_c
+# falls 0.4-0.8 ms before a board tick, far from it: the board's own R_c is the shadow's plus its
+# main-loop latency, and one within that latency of a tick is released a tick later.
+PHASE_S = 0.0021
 
 
 class FakeHost:
