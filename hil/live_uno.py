@@ -344,14 +344,15 @@ class SimUnoPlantSide(RealtimePlantSide):
 
     def _step(self, rec: SimUnoRun, board: BoardNode, state: _PlantState, t_s: float) -> None:
         """Run the board to ``t_s``; hold its radio frames, apply its reports to the plant."""
-        t_before = board.time_s
         out = board.advance(t_s)
         rec.slices += 1
         sub_s = self.cfg.sub_s
         done = self._pacer.now_s()
-        # ticks the board passed in this step, and how far behind the host's clock it was
-        k_first = math.floor(t_before / sub_s + _EPS_S) + 1
-        for k in range(k_first, math.floor(t_s / sub_s + _EPS_S) + 1):
+        # ticks the board passed in this step (counted from where it is, which is the target
+        # rounded to a CPU cycle: from the target, a tick a few ns after it was lost when the
+        # cycle fell past it), and how far behind the host's clock it was
+        k_last = math.floor((board.time_s + 0.5 / board.board.freq_hz) / sub_s)
+        for k in range(len(rec.tick_passed_late_s) + 1, k_last + 1):
             t_k = k * sub_s
             rec.tick_passed_late_s.append(max(done - t_k, 0.0))
             now_ticks = round(t_k * self.cfg.tick_hz) % _TICK_WRAP

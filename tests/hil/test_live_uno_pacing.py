@@ -31,6 +31,9 @@ T0_S = 4096.0  # a monotonic clock's value far from 0
 # falls 0.4-0.8 ms before a board tick, far from it: the board's own R_c is the shadow's plus its
 # main-loop latency, and one within that latency of a tick is released a tick later.
 PHASE_S = 0.0021
+#: How far a run of simavr may end past its target: an instruction or an interrupt entry, a few
+#: CPU cycles of 62.5 ns (hil/live_uno.py counts more than 1 µs as a late input).
+_OVERSHOOT_S = 1e-6
 
 
 class FakeHost:
@@ -139,6 +142,11 @@ def test_frames_leave_at_their_instants_whatever_simavr_costs() -> None:
     assert max(slow.write_late_s) > 0.0  # the cost model did act
     # faster than real time, the board stays ahead: no tick passed after its instant
     assert max(slow.tick_passed_late_s) == 0.0
+    # every tick the board passed counted once, whatever instants the runs ended at, so each
+    # report's lateness is its own tick's
+    sub_s = side.cfg.sub_s
+    assert len(slow.tick_passed_late_s) == math.floor((side.board.time_s + 1e-9) / sub_s)
+    assert slow.lateness_s == [slow.tick_passed_late_s[round(t / sub_s) - 1] for t in slow.t]
 
 
 def test_radio_bytes_enter_one_lead_after_they_arrived() -> None:
@@ -150,7 +158,7 @@ def test_radio_bytes_enter_one_lead_after_they_arrived() -> None:
     assert len(entered) == len(delivered) == len(frames)
     lead = side.lead_s
     for t_in, (t_arrival, t_read) in zip(entered, delivered, strict=True):
-        assert t_in == pytest.approx(t_read + lead, abs=1e-7)  # a CPU cycle at 16 MHz
+        assert t_in == pytest.approx(t_read + lead, abs=_OVERSHOOT_S)
         assert -1e-9 < t_read - t_arrival <= cost * lead / 2 + 1e-9
     # the commands got through: the board left its safe state and released cycles, each with
     # the shadow receiver's scheduled instant, at the first board tick at or after it
@@ -169,7 +177,7 @@ def test_a_host_slower_than_real_time_still_gives_bytes_their_instant() -> None:
     assert rec.inputs_late == 0
     assert len(entered) == len(delivered)
     for t_in, (_, t_read) in zip(entered, delivered, strict=True):
-        assert t_in == pytest.approx(t_read + side.lead_s, abs=1e-7)
+        assert t_in == pytest.approx(t_read + side.lead_s, abs=_OVERSHOOT_S)
     assert max(rec.tick_passed_late_s) > side.cfg.sub_s
     assert max(rec.write_late_s) > side.cfg.sub_s
 
@@ -183,3 +191,26 @@ def test_lead_must_be_positive() -> None:
     model = get_plant("quadrotor")
     with pytest.raises(ValueError, match=r"lead 0\.0 s must be positive"):
         SimUnoPlantSide(cfg, model, model.trim().x, cfg.sub_s, 0, lead_s=0.0)
+
+
+def test_a_tick_just_past_a_run_target_is_counted_once() -> None:
+    """A run to ``k T_s/r_p - 10 ns`` ends on the tick's CPU cycle (runs end on whole cycles):
+    the tick is passed and counted there, once, not lost by the next run (a lost tick shifted
+    every later report's lateness to the report's own completion, ~2 ms, in a live run)."""
+    from ground.protocol.node_config import load_node_config
+    from ground.protocol.pacing import Pacer
+    from hil.live_uno import SimUnoPlantSide, SimUnoRun, _PlantState
+    from plants.registry import get_plant
+
+    cfg = load_node_config("quadrotor")
+    model = get_plant("quadrotor")
+    side = SimUnoPlantSide(cfg, model, model.trim().x, cfg.sub_s, 0)
+    side._pacer = Pacer(0, None, lambda: 0.0)
+    rec = SimUnoRun()
+    state = _PlantState(side.x0.copy(), np.zeros(len(cfg.commands)))
+    for k in (1, 2, 3):
+        side._advance(rec, side.board, state, k * cfg.sub_s - 1e-8)
+        assert len(rec.tick_passed_late_s) == k
+    side._advance(rec, side.board, state, 3.5 * cfg.sub_s)
+    assert len(rec.tick_passed_late_s) == 3
+    assert [round(t / cfg.sub_s) for t in rec.t] == [1, 2]  # the reports that completed
