@@ -18,3 +18,11 @@ bench-station-modes: $(SETUP_STAMP)
 	for e in none kf ukf; do $(VPY) bench/station/bench_station_modes.py --mode climb --estimator $$e || exit 1; done
 
 BENCH_TARGETS += bench-station-modes
+
+# The simulated Uno's pacing loop alone (hil/live_uno.py): CPU and frame timing per lead.
+.PHONY: bench-uno-pacing
+
+bench-uno-pacing: $(SETUP_STAMP)
+	for l in 2 1; do $(VPY) bench/station/bench_uno_pacing.py --lead-ms $$l || exit 1; done
+
+BENCH_TARGETS += bench-uno-pacing
