@@ -92,10 +92,11 @@ def test_next_grid_point_is_the_first_after_now(now: float, period: float) -> No
     t = next_grid_s(now, period)
     k = round(t / period)
     assert t == k * period
-    # strictly after now (up to the 1e-9 on-the-grid allowance), at most one period on
-    assert t > now - 1e-9 * period
-    assert t - now <= period * (1 + 1e-9) + 1e-12
-    assert (k - 1) * period <= now + 1e-9 * period * max(1.0, k)
+    # after now, at most one period on, up to the 1e-9-period on-the-grid allowance and the
+    # rounding of now / period (a few ulps of now)
+    eps = 1e-9 * period + 4 * math.ulp(now) + 4 * math.ulp(t)
+    assert t > now - eps
+    assert t - now <= period + eps
 
 
 def test_wait_readable_on_a_pipe() -> None:
