@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from emulator.cosim.c_rk4 import CRk4, c_rk4_for
 from emulator.radio import RadioNetwork
 from ground.node.interface import NodeOutput
 from plants.base import Plant
@@ -147,6 +148,7 @@ class Cosim:
         u_initial: ArrayLike,
         xi_fn: Callable[[float], ArrayLike] | None = None,
         xi_half_steps: ArrayLike | None = None,
+        c_rk4: bool = True,
     ) -> None:
         ratio = sub_s / dt_s
         if dt_s <= 0 or abs(ratio - round(ratio)) > _GRID_RTOL * ratio or round(ratio) < 1:
@@ -162,7 +164,11 @@ class Cosim:
         n_xi = len(plant.disturbance_names)
         self._xi0 = np.zeros(n_xi)
         self.xi_fn = xi_fn
-        self._xi_half = None if xi_half_steps is None else np.asarray(xi_half_steps, dtype=float)
+        self._xi_half = (
+            None if xi_half_steps is None else np.ascontiguousarray(xi_half_steps, dtype=float)
+        )
+        #: the C RK4 step, or None (Python RK4)
+        self.c_rk4: CRk4 | None = c_rk4_for(plant, self.x0.size) if c_rk4 else None
 
     def _xi(self, t: float) -> Array:
         if self._xi_half is not None:
@@ -239,11 +245,22 @@ class Cosim:
         if xi_half is not None and xi_half.shape[0] < 2 * n_run + 1:
             xi_half = None
         xi_at = self._xi
+        xi_fn = self.xi_fn
         half_dt = 0.5 * dt
         sixth_dt = dt / 6.0
+        # The C step works on x and u in place (pointers taken once) and reads the three
+        # disturbance rows of the step from xi_half (rows 2i, 2i + 1, 2i + 2 are consecutive)
+        # or from a scratch block filled per step.
+        crk = self.c_rk4
+        n_xi = self._xi0.size
+        if crk is not None:
+            c_step, c_rhs, c_p, n_x = crk.step, crk.rhs, crk.params, x.size
+            c_buf = crk.ffi.from_buffer
+            x_c, u_c = c_buf("double[]", x, require_writable=True), c_buf("double[]", u)
+            xi_scratch = np.zeros((3, n_xi))
+            xi_c = c_buf("double[]", xi_half if xi_half is not None else xi_scratch)
 
         def from_plant_node(o: NodeOutput) -> None:
-            nonlocal u
             for t_f, frame in o.radio:
                 now = up.now_s
                 t_send = t_f if t_f > now else now  # max(t_f, now), as the radio's contract
@@ -257,7 +274,7 @@ class Cosim:
                 cyc = node_released_cycle() if node_released_cycle is not None else -1
                 for t_a, vals in acts:
                     ticks_append((t_a, vals, rel, inc, cyc))
-                u = np.array(acts[-1][1], dtype=float)
+                u[:] = acts[-1][1]  # in place: the C step holds a pointer to u
 
         def from_ground(o: NodeOutput) -> None:
             for t_f, frame in o.radio:
@@ -300,11 +317,20 @@ class Cosim:
                     else:
                         xi0, xim, xi1 = xi_at(tr), xi_at(tr + half_dt), xi_at(tr + dt)
                     ts[i], xs[i], us[i], xis[i] = tr, x, u, xi0
-                    k1 = f(x, u, xi0)
-                    k2 = f(x + half_dt * k1, u, xim)
-                    k3 = f(x + half_dt * k2, u, xim)
-                    k4 = f(x + dt * k3, u, xi1)
-                    x = x + sixth_dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                    rc = -1
+                    if crk is not None:
+                        if xi_half is not None:
+                            rc = c_step(c_rhs, c_p, n_x, x_c, u_c, xi_c + 2 * i * n_xi, n_xi, dt)
+                        else:
+                            if xi_fn is not None:
+                                xi_scratch[0], xi_scratch[1], xi_scratch[2] = xi0, xim, xi1
+                            rc = c_step(c_rhs, c_p, n_x, x_c, u_c, xi_c, n_xi, dt)
+                    if rc != 0:  # Python RK4: no C step, or its right-hand side refused a stage
+                        k1 = f(x, u, xi0)
+                        k2 = f(x + half_dt * k1, u, xim)
+                        k3 = f(x + half_dt * k2, u, xim)
+                        k4 = f(x + dt * k3, u, xi1)
+                        x[:] = x + sixth_dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
                 c3 = perf()
                 t_nodes += c1 - c0
                 t_radio += c2 - c1

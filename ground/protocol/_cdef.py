@@ -29,7 +29,8 @@ from pathlib import Path
 
 from pycparser import c_ast, c_generator, c_parser
 
-__all__ = ["cdef_from_headers", "integer_macros", "preprocess_core_headers"]
+__all__ = ["cdef_from_headers", "host_cc", "install_extension", "integer_macros",
+           "preprocess_core_headers"]  # fmt: skip
 
 # Types cffi knows natively; declared for pycparser only, never emitted.
 _BUILTIN_TYPES = (
@@ -44,6 +45,33 @@ _INTEGER_EXPR = re.compile(r"^[\w\s()+\-*/<>|&~^]+$")
 def host_cc() -> list[str]:
     """Host C compiler command: ``$CC`` (the Makefile exports it), else ``gcc``."""
     return shlex.split(os.environ.get("CC") or "gcc")
+
+
+def install_extension(built: Path, package_dir: Path) -> Path:
+    """Install a compiled extension into ``package_dir`` by rename, never by overwriting.
+
+    A running process has the old extension mapped, and writing into that file in place crashes
+    it (SIGSEGV in whatever C call comes next).
+
+    Parameters
+    ----------
+    built : pathlib.Path
+        The extension as ``FFI.compile`` wrote it.
+    package_dir : pathlib.Path
+        Folder of the package the extension belongs to.
+
+    Returns
+    -------
+    pathlib.Path
+        Path of the installed extension.
+    """
+    import shutil
+
+    target = package_dir / built.name
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    shutil.copy2(built, tmp)
+    os.replace(tmp, target)
+    return target
 
 
 def _run_cpp(headers: Sequence[Path], include_dirs: Sequence[Path], flags: Sequence[str]) -> str:

@@ -87,7 +87,18 @@ def _c_rhs(p: Mapping[str, float]) -> Callable[[Array, Array, Array], Array | No
         return out if rc == 0 else None
 
     xdot.keepalive = (pvec, p_c)  # type: ignore[attr-defined]
+    # For a caller that integrates in C (the co-simulation engine's RK4, Crane.c_rhs).
+    address = int(ffi.cast("uintptr_t", ffi.addressof(lib, "crane_xdot")))
+    xdot.c_function = (address, pvec)  # type: ignore[attr-defined]
     return xdot
+
+
+def _selection(L: Array) -> Array | None:
+    """Column of the single 1 in each row of ``L`` if ``ψ = L x`` only picks states, else None."""
+    rows = [np.flatnonzero(row) for row in L]
+    if all(r.size == 1 and L[i, r[0]] == 1.0 for i, r in enumerate(rows)):
+        return np.array([r[0] for r in rows])
+    return None
 
 
 class Crane:
@@ -127,6 +138,7 @@ class Crane:
         self.gains = pid_gains(self._params)
         self._p: dict[str, float] = {**dict(self._params), **self.gains}
         self._c = _c_rhs(self._p)
+        self._psi_index = _selection(gen.measured_jacobian(np.zeros((1, 16)), self._p)[0])
         p = self._params
         #: CLI flag -> {"param", "unit", "default", "help"} (read by ``wnc plant trim``).
         self.trim_options: dict[str, dict[str, object]] = {
@@ -160,6 +172,21 @@ class Crane:
     def uses_c(self) -> bool:
         """Whether single states are evaluated by the C right-hand side (built by make build)."""
         return self._c is not None
+
+    def c_rhs(self) -> tuple[int, Array] | None:
+        """The C right-hand side for a caller that integrates in C, or ``None`` if not built.
+
+        Returns
+        -------
+        tuple of (int, ndarray) or None
+            Address of ``crane_xdot`` (``plants/crane/_rhs.c``: ``int f(x[16], w[3], xi[3], p,
+            xdot[16])``, 0 or -1 where :meth:`f` falls back to numpy) and the parameter vector
+            ``p`` it reads (keep it alive while the address is used), as the co-simulation
+            engine's C RK4 takes them (:mod:`emulator.cosim.c_rk4`).
+        """
+        if self._c is None:
+            return None
+        return cast(tuple[int, Array], self._c.c_function)  # type: ignore[attr-defined]
 
     @property
     def params(self) -> Mapping[str, float]:
@@ -227,6 +254,10 @@ class Crane:
             ``ψ`` in the order of ``measured_names`` (SI units).
         """
         x = np.asarray(x, dtype=float)
+        if x.ndim == 1 and self._psi_index is not None and x.shape == (16,):
+            # ψ = L x picks states: indexing one state is the same numbers without the generated
+            # function's batch set-up (the co-simulation calls this every 5 ms step).
+            return x[self._psi_index]
         psi = gen.measured(x.reshape(-1, 16), self._p)
         return psi.reshape(*x.shape[:-1], 5)
 
