@@ -12,9 +12,9 @@
   ``τ = 3(n_s+1)T_s``; otherwise :class:`ValueError`).
 
 :meth:`RuntimeController.step` does O(1) work per tick (independent of the delay lengths) and
-allocates nothing: every product writes into preallocated arrays with ``np.dot(..., out=)``
-(``np.matmul`` with ``out=`` still allocates an internal buffer, measured with tracemalloc),
-and the ring rows are pre-built views.
+allocates nothing: the whole tick is one product of a stacked matrix with ``[ψ; w; ω]`` written
+into a preallocated array with ``np.dot(..., out=)`` (``np.matmul`` with ``out=`` still allocates
+an internal buffer, measured with tracemalloc), and the ring rows are pre-built views.
 
 Examples
 --------
@@ -140,29 +140,45 @@ class RuntimeController:
             self.ticks.append(delay_ticks(delay, dt_s))
             self._C.append(np.ascontiguousarray(np.asarray(Ck, dtype=float).reshape(m, nw)))
             self._D.append(np.ascontiguousarray(np.asarray(Dk, dtype=float).reshape(m, p)))
-        # Preallocated state, scratch and rings (rows pre-sliced so that step() makes no views).
-        self._w = np.zeros(nw)
-        self._w_next = np.zeros(nw)
-        self._tmp_w = np.zeros(nw)
-        self._u = np.zeros(m)
-        self._y = np.zeros(m)
-        self._y2 = np.zeros(m)
-        self._rings = [np.zeros((max(n, 1), m)) for n in self.ticks]
-        self._rows = [[ring[i] for i in range(ring.shape[0])] for ring in self._rings]
-        self._idx = [0] * len(self.ticks)
-        # Per delay term: (C_k, D_k or None if D_k = 0, delay [ticks], ring rows). A zero D_k is
-        # skipped: D_k ω is then exactly 0 for finite ω (only the sign of a zero can differ).
+        # One tick is one matrix-vector product: z = [ψ; w; ω] (w lives inside z) and
+        # r = M z = [u_now; y_1; ...; y_J; w_next], where u_now = K ψ + Σ_{n_k = 0} (C_k w + D_k ω)
+        # and y_j = C_j w + D_j ω is the output of the j-th delayed term, written into its ring
+        # and added to u n_j ticks later. Ten small numpy calls per tick become about six: the
+        # per-call overhead, not the arithmetic, was the cost (bench/cosim/bench_cosim.py).
+        delayed = [j for j, n in enumerate(self.ticks) if n > 0]
+        n_rows = m * (1 + len(delayed)) + nw
+        M = np.zeros((n_rows, q + nw + p))
+        M[:m, :q] = self.K
+        for j, n in enumerate(self.ticks):
+            if n == 0:
+                M[:m, q : q + nw] += self._C[j]
+                M[:m, q + nw :] += self._D[j]
+        for b, j in enumerate(delayed, start=1):
+            M[b * m : (b + 1) * m, q : q + nw] = self._C[j]
+            M[b * m : (b + 1) * m, q + nw :] = self._D[j]
+        w0 = m * (1 + len(delayed))
+        M[w0:, q : q + nw] = self.Ad
+        M[w0:, q + nw :] = self.Bd
+        self._M = np.ascontiguousarray(M)
+        self._z = np.zeros(q + nw + p)
+        self._r = np.zeros(n_rows)
+        self._z_psi, self._w, self._z_omega = self._z[:q], self._z[q : q + nw], self._z[q + nw :]
+        self._u = self._r[:m]
+        self._r_w = self._r[w0:]
+        # Per delayed term: its rows of r, delay [ticks] and ring rows (pre-sliced views).
+        self._rings = [np.zeros((self.ticks[j], m)) for j in delayed]
         self._terms = [
-            (C, D if D.any() else None, n, rows)
-            for C, D, n, rows in zip(self._C, self._D, self.ticks, self._rows, strict=True)
+            (self._r[b * m : (b + 1) * m], self.ticks[j], [ring[i] for i in range(ring.shape[0])])
+            for b, (j, ring) in enumerate(zip(delayed, self._rings, strict=True), start=1)
         ]
+        self._idx = [0] * len(delayed)
 
     def reset(self) -> None:
         """Zero the state and the delay lines (forced response from rest, as designed)."""
         self._w[:] = 0.0
         for ring in self._rings:
             ring[:] = 0.0
-        self._idx = [0] * len(self.ticks)
+        self._idx = [0] * len(self._rings)
 
     def step(self, psi: Array, omega: Array) -> Array:
         """Advance one tick and return ``u_k`` (a view of an internal buffer; copy to keep).
@@ -179,28 +195,20 @@ class RuntimeController:
         ndarray, shape (m,)
             Command to transmit. Cost O(m·q + Σ_k m·(n_w + p) + n_w·(n_w + p)), no allocation.
         """
-        u, w, y, y2, idx = self._u, self._w, self._y, self._y2, self._idx
-        np.dot(self.K, psi, out=u)
-        terms = self._terms
+        # (``a[...] = b`` copies in place without a temporary, faster than np.copyto here)
+        self._z_psi[...] = psi
+        self._z_omega[...] = omega
+        np.dot(self._M, self._z, out=self._r)
+        u, idx, terms = self._u, self._idx, self._terms
         for j in range(len(terms)):  # (enumerate would allocate a tuple per term)
-            C, D, n, rows = terms[j]
-            np.dot(C, w, out=y)
-            if D is not None:
-                np.dot(D, omega, out=y2)
-                np.add(y, y2, out=y)
-            if n == 0:
-                np.add(u, y, out=u)
-            else:
-                i = idx[j]
-                row = rows[i]
-                np.add(u, row, out=u)  # value written n ticks ago
-                np.copyto(row, y)
-                i += 1
-                idx[j] = 0 if i == n else i
-        if self.n_w:
-            np.dot(self.Ad, w, out=self._w_next)
-            np.dot(self.Bd, omega, out=self._tmp_w)
-            np.add(self._w_next, self._tmp_w, out=w)
+            y, n, rows = terms[j]
+            i = idx[j]
+            row = rows[i]
+            np.add(u, row, out=u)  # value written n ticks ago
+            row[...] = y
+            i += 1
+            idx[j] = 0 if i == n else i
+        self._w[...] = self._r_w
         return u
 
     @classmethod
