@@ -8,7 +8,8 @@ ifeq ($(wildcard emulator/cosim/_rk4_c*.so),)
 .PHONY: $(COSIM_RK4_STAMP)
 endif
 
-$(COSIM_RK4_STAMP): emulator/cosim/_rk4.c emulator/cosim/_rk4.h emulator/cosim/_build.py \
+$(COSIM_RK4_STAMP): emulator/cosim/_rk4.c emulator/cosim/_quadrotor_rhs.c emulator/cosim/_rk4.h \
+                    emulator/cosim/_build.py \
                     $(SETUP_STAMP)
 	@mkdir -p $(@D)
 	$(VPY) -m emulator.cosim._build

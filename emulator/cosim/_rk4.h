@@ -32,4 +32,11 @@ typedef int (*wncs_rhs_fn)(const double *x, const double *u, const double *xi, c
 int wncs_rk4_step(wncs_rhs_fn f, const double *p, size_t n_x, double *x, const double *u,
                   const double *xi, size_t n_xi, double dt);
 
+/* The quadrotor of thesis eq. 6.1 (emulator/cosim/_quadrotor_rhs.c), as a wncs_rhs_fn.
+ * Pre: x[6] = (theta, v_x, v_z, q, omega_f, omega_r), u[2], xi[2], xdot[6] writable, p[13] =
+ *      (K_l, m_q, a_0, b, a_1, a_2, k_dtx, k_dtz, g, d, k_ay, J_qy, sqrt(2)) (the order of
+ *      emulator/cosim/c_rk4.py QUADROTOR_PARAMS). Returns 0. No allocation, re-entrant. */
+int wncs_quadrotor_xdot(const double *x, const double *u, const double *xi, const double *p,
+                        double *xdot);
+
 #endif

@@ -7,6 +7,11 @@ const double *p, double *xdot)`` (0 on success) and the parameter vector ``p`` i
 operation by operation (no fused multiply-add), so both give the same bits
 (``tests/cosim/test_c_rk4.py``); on a nonzero code of ``f`` the engine redoes the step in Python
 (the plant's own fallback, e.g. the crane's numpy path where the C Cholesky refuses a state).
+
+The quadrotor's model (:mod:`plants.quadrotor`) has no C form in the plant library; its eq. 6.1
+is written in C here (``_quadrotor_rhs.c``, the operations of ``Quadrotor._f_point`` in their
+order, equal bit for bit) and used for :class:`~plants.quadrotor.Quadrotor` itself, with the
+parameters read from the plant (:data:`QUADROTOR_PARAMS`).
 """
 
 from __future__ import annotations
@@ -18,7 +23,11 @@ import numpy as np
 
 from plants.base import Plant
 
-__all__ = ["CRk4", "c_rk4_for"]
+__all__ = ["QUADROTOR_PARAMS", "CRk4", "c_rk4_for"]
+
+#: Parameters of ``wncs_quadrotor_xdot`` in its order (``_rk4.h``), then √2.
+QUADROTOR_PARAMS = ("K_l", "m_q", "a_0", "b", "a_1", "a_2", "k_dtx", "k_dtz", "g", "d", "k_ay",
+                    "J_qy")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -60,15 +69,18 @@ def c_rk4_for(plant: Plant, n_x: int) -> CRk4 | None:
     -------
     CRk4 or None
     """
-    hook = getattr(plant, "c_rhs", None)
-    spec = hook() if callable(hook) else None
-    if spec is None:
-        return None
+    from plants.quadrotor import Quadrotor
+
     try:
         from emulator.cosim._rk4_c import ffi, lib
     except ImportError:  # built by `make build`; the Python RK4 serves without it
         return None
-    if not 0 < n_x <= lib.WNCS_RK4_MAX_STATES:
+    hook = getattr(plant, "c_rhs", None)
+    spec = hook() if callable(hook) else None
+    if spec is None and type(plant) is Quadrotor:
+        consts = [float(plant.params[k]) for k in QUADROTOR_PARAMS] + [float(np.sqrt(2.0))]
+        spec = (int(ffi.cast("uintptr_t", ffi.addressof(lib, "wncs_quadrotor_xdot"))), consts)
+    if spec is None or not 0 < n_x <= lib.WNCS_RK4_MAX_STATES:
         return None
     address, params = spec
     p = np.ascontiguousarray(params, dtype=float)

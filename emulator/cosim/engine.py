@@ -232,6 +232,8 @@ class Cosim:
         # firmware); -1 otherwise: then the k-th release is taken as cycle k - 1 (exact only
         # without resynchronizations).
         node_released_cycle = getattr(pn, "released_cycle", None)
+        # Both from one read of the node's counters where it offers that (the emulated firmware).
+        node_released_report = getattr(pn, "released_report", None)
 
         # Bound methods and constants hoisted out of the loop (attribute lookups per step are a
         # measurable share of a step that costs ~0.1 ms).
@@ -270,8 +272,11 @@ class Cosim:
             if acts:
                 st = o.status
                 inc = st.incomplete if st is not None else -1
-                rel = node_released() if node_released is not None else -1
-                cyc = node_released_cycle() if node_released_cycle is not None else -1
+                if node_released_report is not None:
+                    rel, cyc = node_released_report()
+                else:
+                    rel = node_released() if node_released is not None else -1
+                    cyc = node_released_cycle() if node_released_cycle is not None else -1
                 for t_a, vals in acts:
                     ticks_append((t_a, vals, rel, inc, cyc))
                 u[:] = acts[-1][1]  # in place: the C step holds a pointer to u

@@ -218,6 +218,21 @@ class EmulatedNode:
         cycle, _ = self.last_release()  # reads the counters once; `released` from that read
         return cycle if self._cnt.released else -1
 
+    def released_report(self) -> tuple[int, int]:
+        """``(released(), released_cycle())`` from one read of the counters (the co-simulation
+        engine polls both every tick; one C call instead of two).
+
+        Returns
+        -------
+        tuple of (int, int)
+            Command cycles released so far, and the number of the cycle released last (``-1``
+            before the first).
+        """
+        self._lib.wncn_counters(self._node, self._cnt)
+        cnt = self._cnt
+        released = int(cnt.released)
+        return released, (int(cnt.last_cycle) if released else -1)
+
     def counters(self) -> dict[str, int]:
         """All counters of the node (receiver, decoder, transmitter, application)."""
         self._lib.wncn_counters(self._node, self._cnt)

@@ -2,6 +2,8 @@
 
 - the crane co-simulation (plant with the generated C right-hand side) with the C step equals the
   same run with the Python step, bit for bit, in every trajectory and frame;
+- the quadrotor's eq. 6.1 in C (``_quadrotor_rhs.c``) equals ``Quadrotor._f_point`` bit for bit
+  on random states well outside the flight envelope, and the engine picks it for the quadrotor;
 - a plant whose C right-hand side refuses some states (a cffi callback standing in for the
   crane's Cholesky failure) is integrated in Python exactly at those steps, with the same result
   as the Python step throughout; a disturbance function (no precomputed half steps) is read
@@ -48,6 +50,26 @@ def test_crane_c_step_equals_python_step(monkeypatch: pytest.MonkeyPatch) -> Non
     assert c.uplink_sent == py.uplink_sent and c.downlink_sent == py.downlink_sent
     assert c.node_ticks == py.node_ticks
     assert np.abs(c.x - c.x[0]).max() > 1e-4  # the plant moved (the step command reached it)
+
+
+def test_quadrotor_c_rhs_equals_python_bit_for_bit() -> None:
+    from emulator.cosim._rk4_c import ffi, lib
+
+    from plants.registry import get_plant
+
+    quad = get_plant("quadrotor")
+    crk = c_rk4_for(quad, 6)
+    assert crk is not None, "C step not built (make build)"
+    rhs = ffi.cast("wncs_rhs_fn", ffi.addressof(lib, "wncs_quadrotor_xdot"))
+    buf = ffi.from_buffer
+    rng = np.random.default_rng(5)
+    scale = np.array([1.5, 5.0, 5.0, 3.0, 400.0, 400.0])
+    out = np.empty(6)
+    for _ in range(3000):
+        x, u, xi = rng.normal(size=6) * scale, rng.normal(size=2) * 20.0, rng.normal(size=2)
+        assert rhs(buf("double[]", x), buf("double[]", u), buf("double[]", xi), crk.params,
+                   buf("double[]", out, require_writable=True)) == 0  # fmt: skip
+        assert np.array_equal(out, quad.f(x, u, xi))
 
 
 class _Quiet:

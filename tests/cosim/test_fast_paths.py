@@ -3,7 +3,8 @@
 - the ground node calls the core's functions directly on its own structs: its frames,
   reconstructions, commands and counters equal those of the same tick written with the wrapper
   classes of :mod:`ground.protocol.core` (bit for bit);
-- ``EmulatedNode.released()`` equals ``counters()["released"]`` at every tick, and the reused
+- ``EmulatedNode.released()`` equals ``counters()["released"]`` at every tick,
+  ``released_report()`` equals ``(released(), released_cycle())``, and the reused
   ``NodeStatus`` equals the node's counters;
 - the engine pauses the cyclic garbage collector for its loop and restores the caller's setting.
 """
@@ -112,6 +113,7 @@ def test_emulated_node_released_and_status() -> None:
         out = node.advance(t)
         cnt = node.counters()
         assert node.released() == cnt["released"]
+        assert node.released_report() == (node.released(), node.released_cycle())
         assert out.status is not None and out.status.incomplete == cnt["incomplete"]
         assert out.status.have_complete == (cnt["released"] > cnt["incomplete"])
         released.append(node.released())
