@@ -84,9 +84,9 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from heapq import heappop, heappush
-from itertools import pairwise
+from itertools import chain, pairwise
 from typing import cast
 
 import numpy as np
@@ -122,23 +122,20 @@ _TIME_EPS_S = 1e-9
 _N_STREAMS = 5  # mac, channel, interferer, jitter, time-based channel (spawned by index)
 
 
-class _Uniforms:
-    """Uniform [0, 1) draws from a numpy Generator, fetched in batches (scalar draws are slow)."""
+def _uniforms(seed: np.random.SeedSequence) -> Callable[[], float]:
+    """Uniform [0, 1) draws from a numpy Generator, fetched in batches (scalar draws are slow).
 
-    __slots__ = ("_buf", "_i", "_rng")
+    The draws are the batches' values in order; the returned callable is the ``__next__`` of a
+    chained iterator over them, so a draw costs no Python-level call (the radio draws two to
+    three per frame).
+    """
+    rng = np.random.Generator(np.random.PCG64(seed))
 
-    def __init__(self, seed: np.random.SeedSequence) -> None:
-        self._rng = np.random.Generator(np.random.PCG64(seed))
-        self._buf: list[float] = []
-        self._i = 0
+    def batches() -> Iterator[list[float]]:
+        while True:
+            yield rng.random(_RNG_BATCH).tolist()
 
-    def __call__(self) -> float:
-        if self._i >= len(self._buf):
-            self._buf = self._rng.random(_RNG_BATCH).tolist()
-            self._i = 0
-        u = self._buf[self._i]
-        self._i += 1
-        return u
+    return chain.from_iterable(batches()).__next__
 
 
 class _Tx:
@@ -225,7 +222,7 @@ class RadioNetwork:
         self.params = params
         streams = np.random.SeedSequence(rng_seed).spawn(_N_STREAMS)
         self._u_mac, self._u_chan, self._u_intf, self._u_jit, self._u_tge = (
-            _Uniforms(s) for s in streams
+            _uniforms(s) for s in streams
         )
         self._nodes: list[_Node] = []
         self._by_name: dict[str, _Node] = {}
@@ -244,6 +241,7 @@ class RadioNetwork:
         self._noise_mw = float(dbm_to_mw(noise_floor_dbm(params)))
         self._cca_mw = float(dbm_to_mw(params.cca_threshold_dbm))
         self._per_cache: dict[tuple[int, int, int], float] = {}
+        self._psdu_of: dict[int, int] = {}  # payload length -> params.psdu_bytes(length)
         self._ge: dict[tuple[int, int], GilbertElliott] = {}
         self._ge_on = params.ge_p_good_to_bad > 0.0 or params.ge_loss_good > 0.0
         self._tge: TimeGilbertElliott | None = None  # created at start (needs the start time)
@@ -457,7 +455,9 @@ class RadioNetwork:
             raise ValueError(f"unknown node {exc.args[0]!r}") from None
         if s is d or s.interferer or d.interferer:
             raise ValueError("src and dst must be two different 802.15.4 nodes")
-        psdu = self.params.psdu_bytes(len(payload))
+        psdu = self._psdu_of.get(len(payload))
+        if psdu is None:  # (raises for a payload too long for one frame)
+            psdu = self._psdu_of[len(payload)] = self.params.psdu_bytes(len(payload))
         if not self._started:
             self._start()
         frame = FrameTrace(len(self._traces), src, dst, len(payload), psdu, t_s, bool(ack_request))
@@ -527,6 +527,8 @@ class RadioNetwork:
         self._ack_airtime_s = p.ack_airtime_s
         self._ack_psdu_bytes = p.ack_psdu_bytes
         self._airtime_s: dict[int, float] = {}  # PSDU length -> p.frame_airtime_s(length)
+        self._ifs_of: dict[int, float] = {}  # PSDU length -> p.ifs_s(length)
+        self._min_be = p.mac_min_be
         self._handlers = (
             self._on_enqueue,
             self._on_cca,
@@ -725,7 +727,9 @@ class RadioNetwork:
         frame.t_mac_start_s = t
         node.frame = frame
         node.attempt = 0
-        self._begin_csma(node, t)
+        node.nb = 0  # = self._begin_csma(node, t), inlined on the per-frame path
+        node.be = self._min_be
+        self._backoff(node, t)
 
     def _begin_csma(self, node: _Node, t: float) -> None:
         node.nb = 0
@@ -834,7 +838,10 @@ class RadioNetwork:
             # IFS after the last frame of the exchange on the air: the ACK (ends now) if one
             # was received, else the data frame itself.
             last_end = t if frame.mac_status == "acked" else frame.t_tx_end_s[-1]
-            ifs_until = last_end + self.params.ifs_s(frame.psdu_bytes)
+            ifs = self._ifs_of.get(frame.psdu_bytes)
+            if ifs is None:
+                ifs = self._ifs_of[frame.psdu_bytes] = self.params.ifs_s(frame.psdu_bytes)
+            ifs_until = last_end + ifs
             if ifs_until > t:
                 # An IFS-end event exists exactly while a frame waits (pushed here or by the
                 # first enqueue during the IFS): no event per frame on an idle queue.
@@ -855,7 +862,9 @@ class RadioNetwork:
             self._push(t, _EV_DELIVER, self._dst_index[frame.frame_id], frame)
             return
         frame.t_delivery_s = t
-        self._on_deliver(self._nodes[self._dst_index[frame.frame_id]], t, frame)
+        # = self._on_deliver(destination, t, frame), inlined on the per-frame path
+        fid = frame.frame_id
+        self._out.append(Delivery(t, frame.src, frame.dst, self._payloads[fid], fid))
 
     def _on_deliver(self, node: _Node, t: float, frame: object) -> None:
         assert isinstance(frame, FrameTrace)
