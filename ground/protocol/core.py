@@ -486,7 +486,11 @@ class Transmitter:
             The frame emitted by this call.
         """
         n = self.cfg.n_signals
-        self._sample[0:n] = [float(v) for v in sample[:n]]  # double -> C float, one slice copy
+        head = sample[:n]
+        # double -> C float, one slice copy (tolist: Python floats of a float array without a
+        # per-element call)
+        floats = head.tolist() if isinstance(head, np.ndarray) and head.dtype.kind == "f" else None
+        self._sample[0:n] = floats if floats is not None else [float(v) for v in head]
         rc = lib.wnc_tx_tick(self._tx, now, self._sample, self._buf, MAX_FRAME_LEN, self._len)
         if _check("wnc_tx_tick", rc) == 1:
             return ffi.buffer(self._buf, self._len[0])[:]
