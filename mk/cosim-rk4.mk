@@ -1,6 +1,7 @@
 # mk/cosim-rk4.mk — the co-simulation engine's RK4 step in C (emulator/cosim/_rk4.c, issue 19):
 # the cffi extension emulator/cosim/_rk4_c*.so (make build) and its host test under ASan+UBSan
-# (make test-c). The engine uses it for plants with a C right-hand side (the crane).
+# (make test-c). The engine uses it for plants with a C right-hand side (the crane's generated
+# plants/crane/_rhs.c) and for the quadrotor (emulator/cosim/_quadrotor_rhs.c).
 
 COSIM_RK4_STAMP := $(BUILD)/cosim/.stamp
 
