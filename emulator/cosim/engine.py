@@ -248,6 +248,7 @@ class Cosim:
             xi_half = None
         xi_at = self._xi
         xi_fn = self.xi_fn
+        xi_zero = self._xi0
         half_dt = 0.5 * dt
         sixth_dt = dt / 6.0
         # The C step works on x and u in place (pointers taken once) and reads the three
@@ -319,6 +320,8 @@ class Cosim:
                     if xi_half is not None:
                         # = _xi(tr), _xi(tr + dt/2), _xi(tr + dt): indices 2i, 2i + 1, 2i + 2
                         xi0, xim, xi1 = xi_half[2 * i], xi_half[2 * i + 1], xi_half[2 * i + 2]
+                    elif xi_fn is None:  # no disturbance: _xi() would return zeros thrice
+                        xi0 = xim = xi1 = xi_zero
                     else:
                         xi0, xim, xi1 = xi_at(tr), xi_at(tr + half_dt), xi_at(tr + dt)
                     ts[i], xs[i], us[i], xis[i] = tr, x, u, xi0
