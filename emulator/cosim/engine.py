@@ -133,6 +133,10 @@ class Cosim:
         Instead of ``xi_fn``: ``ξ`` at ``t = k·dt/2``, ``k = 0 … 2·n_steps`` (shape
         ``(2·n_steps + 1, n_xi)``), precomputed by the caller in one vectorized pass (saves three
         calls per step).
+    c_rk4 : bool
+        Integrate in C (:mod:`emulator.cosim.c_rk4`, one call per step) where the plant has a C
+        right-hand side and the extension is built (default); the same bits as the Python RK4,
+        which ``False`` forces.
     """
 
     def __init__(
