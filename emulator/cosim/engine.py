@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from emulator.cosim.c_rk4 import CRk4, c_rk4_for
 from emulator.radio import RadioNetwork
 from ground.node.interface import NodeOutput
 from plants.base import Plant
@@ -132,6 +133,10 @@ class Cosim:
         Instead of ``xi_fn``: ``ξ`` at ``t = k·dt/2``, ``k = 0 … 2·n_steps`` (shape
         ``(2·n_steps + 1, n_xi)``), precomputed by the caller in one vectorized pass (saves three
         calls per step).
+    c_rk4 : bool
+        Integrate in C (:mod:`emulator.cosim.c_rk4`, one call per step) where the plant has a C
+        right-hand side and the extension is built (default); the same bits as the Python RK4,
+        which ``False`` forces.
     """
 
     def __init__(
@@ -147,6 +152,7 @@ class Cosim:
         u_initial: ArrayLike,
         xi_fn: Callable[[float], ArrayLike] | None = None,
         xi_half_steps: ArrayLike | None = None,
+        c_rk4: bool = True,
     ) -> None:
         ratio = sub_s / dt_s
         if dt_s <= 0 or abs(ratio - round(ratio)) > _GRID_RTOL * ratio or round(ratio) < 1:
@@ -162,7 +168,11 @@ class Cosim:
         n_xi = len(plant.disturbance_names)
         self._xi0 = np.zeros(n_xi)
         self.xi_fn = xi_fn
-        self._xi_half = None if xi_half_steps is None else np.asarray(xi_half_steps, dtype=float)
+        self._xi_half = (
+            None if xi_half_steps is None else np.ascontiguousarray(xi_half_steps, dtype=float)
+        )
+        #: the C RK4 step, or None (Python RK4)
+        self.c_rk4: CRk4 | None = c_rk4_for(plant, self.x0.size) if c_rk4 else None
 
     def _xi(self, t: float) -> Array:
         if self._xi_half is not None:
@@ -226,6 +236,8 @@ class Cosim:
         # firmware); -1 otherwise: then the k-th release is taken as cycle k - 1 (exact only
         # without resynchronizations).
         node_released_cycle = getattr(pn, "released_cycle", None)
+        # Both from one read of the node's counters where it offers that (the emulated firmware).
+        node_released_report = getattr(pn, "released_report", None)
 
         # Bound methods and constants hoisted out of the loop (attribute lookups per step are a
         # measurable share of a step that costs ~0.1 ms).
@@ -239,11 +251,23 @@ class Cosim:
         if xi_half is not None and xi_half.shape[0] < 2 * n_run + 1:
             xi_half = None
         xi_at = self._xi
+        xi_fn = self.xi_fn
+        xi_zero = self._xi0
         half_dt = 0.5 * dt
         sixth_dt = dt / 6.0
+        # The C step works on x and u in place (pointers taken once) and reads the three
+        # disturbance rows of the step from xi_half (rows 2i, 2i + 1, 2i + 2 are consecutive)
+        # or from a scratch block filled per step.
+        crk = self.c_rk4
+        n_xi = self._xi0.size
+        if crk is not None:
+            c_step, c_rhs, c_p, n_x = crk.step, crk.rhs, crk.params, x.size
+            c_buf = crk.ffi.from_buffer
+            x_c, u_c = c_buf("double[]", x, require_writable=True), c_buf("double[]", u)
+            xi_scratch = np.zeros((3, n_xi))
+            xi_c = c_buf("double[]", xi_half if xi_half is not None else xi_scratch)
 
         def from_plant_node(o: NodeOutput) -> None:
-            nonlocal u
             for t_f, frame in o.radio:
                 now = up.now_s
                 t_send = t_f if t_f > now else now  # max(t_f, now), as the radio's contract
@@ -253,11 +277,14 @@ class Cosim:
             if acts:
                 st = o.status
                 inc = st.incomplete if st is not None else -1
-                rel = node_released() if node_released is not None else -1
-                cyc = node_released_cycle() if node_released_cycle is not None else -1
+                if node_released_report is not None:
+                    rel, cyc = node_released_report()
+                else:
+                    rel = node_released() if node_released is not None else -1
+                    cyc = node_released_cycle() if node_released_cycle is not None else -1
                 for t_a, vals in acts:
                     ticks_append((t_a, vals, rel, inc, cyc))
-                u = np.array(acts[-1][1], dtype=float)
+                u[:] = acts[-1][1]  # in place: the C step holds a pointer to u
 
         def from_ground(o: NodeOutput) -> None:
             for t_f, frame in o.radio:
@@ -297,14 +324,25 @@ class Cosim:
                     if xi_half is not None:
                         # = _xi(tr), _xi(tr + dt/2), _xi(tr + dt): indices 2i, 2i + 1, 2i + 2
                         xi0, xim, xi1 = xi_half[2 * i], xi_half[2 * i + 1], xi_half[2 * i + 2]
+                    elif xi_fn is None:  # no disturbance: _xi() would return zeros thrice
+                        xi0 = xim = xi1 = xi_zero
                     else:
                         xi0, xim, xi1 = xi_at(tr), xi_at(tr + half_dt), xi_at(tr + dt)
                     ts[i], xs[i], us[i], xis[i] = tr, x, u, xi0
-                    k1 = f(x, u, xi0)
-                    k2 = f(x + half_dt * k1, u, xim)
-                    k3 = f(x + half_dt * k2, u, xim)
-                    k4 = f(x + dt * k3, u, xi1)
-                    x = x + sixth_dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                    rc = -1
+                    if crk is not None:
+                        if xi_half is not None:
+                            rc = c_step(c_rhs, c_p, n_x, x_c, u_c, xi_c + 2 * i * n_xi, n_xi, dt)
+                        else:
+                            if xi_fn is not None:
+                                xi_scratch[0], xi_scratch[1], xi_scratch[2] = xi0, xim, xi1
+                            rc = c_step(c_rhs, c_p, n_x, x_c, u_c, xi_c, n_xi, dt)
+                    if rc != 0:  # Python RK4: no C step, or its right-hand side refused a stage
+                        k1 = f(x, u, xi0)
+                        k2 = f(x + half_dt * k1, u, xim)
+                        k3 = f(x + half_dt * k2, u, xim)
+                        k4 = f(x + dt * k3, u, xi1)
+                        x[:] = x + sixth_dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
                 c3 = perf()
                 t_nodes += c1 - c0
                 t_radio += c2 - c1
