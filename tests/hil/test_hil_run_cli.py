@@ -31,7 +31,7 @@ def test_help_lists_the_options() -> None:
 def test_missing_port_exits_with_a_clear_message() -> None:
     res = runner.invoke(app, ["hil", "run", "--port", "/dev/ttyWNC-missing"])
     assert res.exit_code == 2
-    assert "error: serial port /dev/ttyWNC-missing not found" in " ".join(res.output.split())
+    assert "error: serial port /dev/ttyWNC-missing does not exist" in " ".join(res.output.split())
 
 
 def test_port_is_required() -> None:
