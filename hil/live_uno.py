@@ -86,7 +86,7 @@ from ground.node.ground_node import link_configs
 from ground.node.interface import NodeOutput
 from ground.protocol.core import Decoder, Receiver
 from ground.protocol.node_config import NodeConfig
-from ground.protocol.pacing import Pacer, next_grid_s, wait_readable
+from ground.protocol.pacing import Pacer, next_grid_s, steps_per_tick, wait_readable
 from hil.avr_board import BoardCrashError
 from hil.bench_link import StreamSplitter
 from hil.board_node import BoardNode, firmware_elf
@@ -218,11 +218,7 @@ class SimUnoPlantSide(RealtimePlantSide):
             raise ValueError(f"lead {lead_s} s must be positive")
         self.lead_s = lead_s
         self._wait = wait
-        per_tick = cfg.sub_s / slice_s if slice_s > 0 else math.inf
-        n_per_tick = round(per_tick) if math.isfinite(per_tick) else 0
-        if n_per_tick < 1 or abs(per_tick - n_per_tick) > 1e-6:
-            raise ValueError(f"slice {slice_s} s must divide the node tick {cfg.sub_s} s")
-        self.slice_s = cfg.sub_s / n_per_tick
+        self.slice_s = cfg.sub_s / steps_per_tick(slice_s, cfg.sub_s, "slice")
         self.elf = elf if elf is not None else firmware_elf("uno", cfg.plant)
         if not self.elf.exists():
             raise FileNotFoundError(

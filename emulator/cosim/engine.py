@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from emulator.cosim.c_rk4 import CRk4, c_rk4_for
 from emulator.radio import RadioNetwork
 from ground.node.interface import NodeOutput
+from ground.protocol.pacing import steps_per_tick
 from plants.base import Plant
 
 __all__ = ["GROUND_NODE", "PLANT_NODE", "Cosim", "CosimResult"]
@@ -50,9 +51,6 @@ Array = NDArray[np.float64]
 #: Radio node names of the two ends.
 PLANT_NODE = "plant"
 GROUND_NODE = "ground"
-
-#: Relative tolerance for "dt divides T_sub".
-_GRID_RTOL = 1e-9
 
 
 @dataclass
@@ -154,9 +152,7 @@ class Cosim:
         xi_half_steps: ArrayLike | None = None,
         c_rk4: bool = True,
     ) -> None:
-        ratio = sub_s / dt_s
-        if dt_s <= 0 or abs(ratio - round(ratio)) > _GRID_RTOL * ratio or round(ratio) < 1:
-            raise ValueError(f"plant step {dt_s} s must divide the node tick {sub_s} s")
+        steps_per_tick(dt_s, sub_s, "plant step")
         self.plant = plant
         self.x0 = np.asarray(x0, dtype=float).copy()
         self.plant_node = plant_node

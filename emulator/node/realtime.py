@@ -17,7 +17,6 @@ link makes the board apply its safe values, and the plant follows them.
 
 from __future__ import annotations
 
-import math
 import os
 import time
 from collections.abc import Callable
@@ -29,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from emulator.node.emulated import EmulatedNode
 from ground.protocol.node_config import NodeConfig
-from ground.protocol.pacing import Pacer
+from ground.protocol.pacing import Pacer, steps_per_tick
 from ground.station.port import read_available
 from ground.station.realtime import no_gc
 
@@ -39,7 +38,6 @@ Array = NDArray[np.float64]
 
 _READ_CHUNK = 4096
 _MAX_WAIT_S = 0.05
-_GRID_RTOL = 1e-9
 
 
 class PlantModel(Protocol):
@@ -166,18 +164,12 @@ class RealtimePlantSide:
         if key is not None and len(key) != 32:
             raise ValueError(f"a link key has 32 bytes, not {len(key)}")
         self.key = None if key is None else bytes(key)
-        ratio = cfg.sub_s / dt_s if dt_s > 0 else math.inf
-        if (
-            not math.isfinite(ratio)
-            or round(ratio) < 1
-            or abs(ratio - round(ratio)) > (_GRID_RTOL * ratio)
-        ):
-            raise ValueError(f"plant step {dt_s} s must divide the node tick {cfg.sub_s} s")
+        steps = steps_per_tick(dt_s, cfg.sub_s, "plant step")
         self.cfg = cfg
         self.plant = plant
         self.x0 = np.asarray(x0, dtype=float).copy()
         self.dt_s = float(dt_s)
-        self._steps = round(ratio)
+        self._steps = steps
         self._fd = fd
         n_xi = len(plant.disturbance_names)
         self._xi = np.zeros(n_xi) if xi is None else np.asarray(xi, dtype=float).reshape(n_xi)

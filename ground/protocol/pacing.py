@@ -19,10 +19,45 @@ import select
 import time
 from collections.abc import Callable
 
-__all__ = ["Pacer", "next_grid_s", "wait_readable"]
+__all__ = ["Pacer", "next_grid_s", "steps_per_tick", "wait_readable"]
 
 #: Instants closer than this to a grid point count as on it (float rounding of ``k * period``).
 _GRID_EPS = 1e-9
+
+
+def steps_per_tick(part_s: float, tick_s: float, what: str, rtol: float = _GRID_EPS) -> int:
+    """How many ``part_s`` steps make one node tick ``tick_s`` (plant steps, pacing slices).
+
+    Parameters
+    ----------
+    part_s : float
+        The step, s.
+    tick_s : float
+        The node tick ``T_s / r_p``, s.
+    what : str
+        Name of the step in the message (``"plant step"``).
+    rtol : float
+        Tolerance on the ratio, relative to it (float rounding of the two periods).
+
+    Returns
+    -------
+    int
+        ``tick_s / part_s``, at least 1.
+
+    Raises
+    ------
+    ValueError
+        If ``part_s`` is not positive or does not divide ``tick_s``.
+
+    Examples
+    --------
+    >>> steps_per_tick(1e-3, 5e-3, "plant step")
+    5
+    """
+    ratio = tick_s / part_s if part_s > 0 else math.inf
+    if not math.isfinite(ratio) or round(ratio) < 1 or abs(ratio - round(ratio)) > rtol * ratio:
+        raise ValueError(f"{what} {part_s} s must divide the node tick {tick_s} s")
+    return round(ratio)
 
 
 def wait_readable(fd: int, timeout_s: float) -> bool:
