@@ -14,9 +14,7 @@ gitignored). Only ``main()`` is left out: the co-simulation calls
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -25,7 +23,7 @@ from cffi import FFI
 
 from emulator.node.image_name import module_name
 from ground.protocol._build import CORE_FLAGS, INCLUDE_DIRS
-from ground.protocol._cdef import host_cc
+from ground.protocol._cdef import host_cc, install_extension
 
 __all__ = ["APP_CDEF", "build", "node_cdef"]
 
@@ -114,13 +112,7 @@ def build(node: str) -> Path:
         extra_compile_args=["-O2", "-Wall", "-Wextra", *FIRMWARE_DEFINES],
     )
     built = Path(ffi.compile(tmpdir=str(out / "cffi"), verbose=False))
-    target = Path(__file__).with_name(built.name)
-    # Install by rename, never by overwriting: a running process has the old extension mapped,
-    # and writing into that file in place crashes it (SIGSEGV in whatever C call comes next).
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    shutil.copy2(built, tmp)
-    os.replace(tmp, target)
-    return target
+    return install_extension(built, Path(__file__).parent)
 
 
 if __name__ == "__main__":

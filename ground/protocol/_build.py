@@ -16,15 +16,13 @@ The generated MAVLink C headers must exist in ``build/mavlink`` (the core's make
 
 from __future__ import annotations
 
-import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 from cffi import FFI
 
-from ground.protocol._cdef import cdef_from_headers, host_cc
+from ground.protocol._cdef import cdef_from_headers, host_cc, install_extension
 
 __all__ = ["CORE_FLAGS", "HEADERS", "INCLUDE_DIRS", "build", "make_ffi"]
 
@@ -96,13 +94,7 @@ def build() -> Path:
         raise SystemExit("build/mavlink missing: generate the MAVLink C headers first (make build)")
     _compile_core()
     built = Path(make_ffi().compile(tmpdir=str(BUILD / "cffi"), verbose=False))
-    target = Path(__file__).with_name(built.name)
-    # Install by rename, never by overwriting: a running process has the old extension mapped,
-    # and writing into that file in place crashes it (SIGSEGV in whatever C call comes next).
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    shutil.copy2(built, tmp)
-    os.replace(tmp, target)
-    return target
+    return install_extension(built, Path(__file__).parent)
 
 
 if __name__ == "__main__":
